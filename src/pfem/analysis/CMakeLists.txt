@@ -1,0 +1,2 @@
+# Sources of the analysis stage.
+target_sources(pfem PRIVATE)

@@ -1,0 +1,2 @@
+# Sources of the common stage.
+target_sources(pfem PRIVATE)

@@ -1,0 +1,2 @@
+# Sources of the contact stage.
+target_sources(pfem PRIVATE)

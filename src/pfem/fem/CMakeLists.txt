@@ -1,0 +1,2 @@
+# Sources of the fem stage.
+target_sources(pfem PRIVATE)

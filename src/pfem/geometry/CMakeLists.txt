@@ -1,0 +1,1 @@
+target_sources(pfem PRIVATE alpha_shape_mesh.cpp)

@@ -1,0 +1,167 @@
+// Typed, validated case configuration (the case file after parsing, with defaults applied).
+// Units (SPEC §8): lengths mm, forces N, time s, stresses MPa; densities are given in g/cm^3 in the
+// case file and stored here in tonne/mm^3; gravity in mm/s^2.
+#pragma once
+#include "pfem/common/types.hpp"
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace pfem {
+
+// A piecewise-linear function of time given as (t, value...) rows; constant outside the table.
+struct TimeTable {
+  std::vector<double> t;
+  std::vector<std::vector<double>> values;  // values[k] has one entry per component
+  bool empty() const { return t.empty(); }
+  std::vector<double> at(double time) const;
+};
+
+// Geometric selection of particles, evaluated once on the initial positions (particles keep their
+// identity for the whole run). All present criteria must hold (logical AND).
+struct Selection {
+  std::string json_path;                      // where it was declared, for messages
+  std::optional<std::string> body;            // body name
+  std::optional<std::array<double, 4>> box;   // xmin, ymin, xmax, ymax (inclusive, with tolerance)
+  std::optional<std::array<double, 4>> segment;  // x0, y0, x1, y1: particles within `tolerance` of it
+  std::optional<std::array<double, 3>> circle;   // cx, cy, r: particles inside
+  std::optional<std::array<double, 2>> nearest;  // the single particle nearest to this point
+  double tolerance = -1;                      // < 0: 1e-6 * model size (box/segment tolerance)
+};
+
+struct MaterialConfig {
+  std::string name;
+  std::string type = "linear_elastic";
+  double E = 0, nu = 0;          // MPa, -
+  double density = 0;            // tonne/mm^3 (input g/cm^3)
+  nlohmann::json extra;          // further parameters of later material models, validated by them
+};
+
+// Particle generation inside a polygon with holes.
+struct GeometryConfig {
+  std::vector<Vec2> outline;                  // counter-clockwise or clockwise; closed implicitly
+  std::vector<std::vector<Vec2>> holes;
+  double spacing = 0;                         // mm
+  std::string fill = "regular";               // regular | triangular | jittered
+  double jitter = 0.2;                        // fraction of spacing, for "jittered"
+  unsigned seed = 1;
+  std::string msh_file;                       // if set: gmsh .msh (v2/v4 ASCII) nodes are the particles
+  bool boundary_nodes = true;                 // also place particles along the outline at `spacing`
+};
+
+struct BodyConfig {
+  std::string name;
+  std::string material;                       // key into CaseConfig::materials
+  int material_index = -1;
+  GeometryConfig geometry;
+  Vec2 initial_velocity = Vec2::Zero();
+};
+
+struct BoundaryConditionConfig {
+  std::string json_path;
+  Selection select;
+  std::string type = "fixed";                 // fixed | displacement | velocity
+  std::array<bool, 2> components{true, true}; // which of x, y are prescribed
+  std::vector<double> value;                  // constant value per prescribed component
+  TimeTable table;                            // or a time table (one column per prescribed comp.)
+  // For "displacement" with rotation: rigid rotation about `center` by angle(t) (rad, table col 0).
+  std::optional<Vec2> rotation_center;
+};
+
+struct LoadConfig {
+  std::string json_path;
+  std::string type = "pressure";              // pressure | traction | point_force
+  Selection select;                           // boundary edges with both ends selected (pressure,
+                                              // traction) or the selected particles (point_force)
+  std::vector<double> value;                  // pressure: 1 value (MPa, positive pushes inward);
+                                              // traction: 2 (MPa); point_force: 2 (N, total split
+                                              // equally over the selected particles)
+  TimeTable table;                            // optional ramp: multiplies value (1 column)
+};
+
+struct InitialConditionConfig {
+  std::string json_path;
+  Selection select;
+  std::optional<Vec2> velocity;
+  std::optional<Voigt> stress;                // [sxx, syy, szz, sxy] MPa
+  std::optional<double> density;              // tonne/mm^3 (input g/cm^3)
+  // rigid rotation velocity about a centre (rad/s), added to velocity
+  std::optional<double> angular_velocity;
+  std::optional<Vec2> rotation_center;
+};
+
+struct TimeConfig {
+  std::string scheme = "quasi_static";        // quasi_static | newmark | bossak
+  double dt = 0;                              // s
+  double end_time = 0;                        // s
+  double newmark_beta = 0.25, newmark_gamma = 0.5;
+  double bossak_alpha = -1.0 / 3.0;
+  std::string predictor = "zero";             // zero | previous | newmark
+  double rayleigh_mass = 0, rayleigh_stiffness = 0;  // C = a M + b K
+  int max_cutbacks = 6;                       // halvings of dt before giving up
+  double min_dt = 0;                          // 0: dt / 2^max_cutbacks
+};
+
+struct NewtonConfig {
+  int max_iterations = 25;
+  double residual_tolerance = 1e-8;           // relative to the reference force norm
+  double displacement_tolerance = 1e-8;       // relative to the increment norm
+  double penetration_tolerance = 1e-3;        // relative to h (used by contact)
+  std::string linear_solver = "auto";         // auto | cholmod | umfpack
+};
+
+struct RemeshConfig {
+  double alpha = 1.2;                         // alpha-shape parameter (SPEC §2)
+  int every = 1;                              // remesh every N increments; 0 = never (t=0 mesh kept)
+  std::string smoothing = "incremental";      // incremental | total
+};
+
+struct ProbeConfig {
+  std::string name;
+  std::string json_path;
+  std::string quantity;                       // ux uy vx vy x y sxx syy szz sxy von_mises pressure density
+  Selection select;                           // averaged over the selected particles
+};
+
+struct PngConfig {
+  std::string field = "von_mises";            // any output scalar field name
+  int width = 900, height = 700;
+  std::optional<std::array<double, 2>> range; // fixed colour range; default: per-frame min/max
+  bool show_mesh = true;
+};
+
+struct OutputConfig {
+  int every = 1;                              // write VTU/PNG every N increments (and at the end)
+  bool vtu = true;
+  bool png = false;
+  PngConfig png_options;
+  std::vector<ProbeConfig> probes;
+  bool progress = true;                       // progress line on stderr
+};
+
+struct CaseConfig {
+  std::string title;
+  std::string source_path;                    // the case file, for relative paths
+  AnalysisType analysis = AnalysisType::PlaneStrain;
+  double thickness = 1.0;                     // mm, plane strain out-of-plane thickness
+  Vec2 gravity = Vec2::Zero();                // mm/s^2
+  TimeConfig time;
+  NewtonConfig newton;
+  RemeshConfig remesh;
+  std::vector<MaterialConfig> materials;
+  std::vector<BodyConfig> bodies;
+  std::vector<BoundaryConditionConfig> bcs;
+  std::vector<LoadConfig> loads;
+  std::vector<InitialConditionConfig> initial_conditions;
+  OutputConfig output;
+  nlohmann::json resolved;                    // the whole case with defaults filled in (echoed at start)
+};
+
+// Parse and validate. Throws InputError whose message starts with the JSON path of the offending
+// entry, e.g. "bodies[1].material.E: must be > 0, got -3". Unknown keys are rejected.
+CaseConfig parse_case(const nlohmann::json& j, const std::string& source_path = "");
+CaseConfig load_case_file(const std::string& path);
+
+}  // namespace pfem

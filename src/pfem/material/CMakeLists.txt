@@ -1,0 +1,2 @@
+# Sources of the material stage.
+target_sources(pfem PRIVATE)

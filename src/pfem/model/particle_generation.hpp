@@ -1,0 +1,32 @@
+// Filling a body's outline with particles (regular, triangular or jittered lattices), or reading
+// them from a gmsh .msh file.
+#pragma once
+#include "pfem/io/case.hpp"
+
+#include <string>
+#include <vector>
+
+namespace pfem {
+
+// Points inside the polygon `g.outline` minus `g.holes`, at spacing `g.spacing`:
+//  - "regular": square lattice aligned with the bounding box (x0 + i*s, y0 + j*s);
+//  - "triangular": rows s*sqrt(3)/2 apart, every other row shifted by s/2;
+//  - "jittered": the regular lattice with each point moved uniformly by up to jitter*s in x and y
+//    (deterministic for a given seed).
+// With g.boundary_nodes, particles are also placed along every outline and hole edge at about
+// `spacing` (each edge split into ceil(L/s) equal parts, vertices included), and lattice points
+// closer than 0.5*s to a boundary particle (or outside) are dropped, so the outline is sharp.
+// Points closer than 1e-9*s to another are merged. Throws InputError (message prefixed with
+// `json_path`) for degenerate input: fewer than 3 outline vertices, self-intersecting outline,
+// spacing <= 0, no point generated.
+std::vector<Vec2> generate_particles(const GeometryConfig& g, const std::string& json_path);
+
+// Node coordinates (x, y) of a gmsh ASCII .msh file, format 2.2 or 4.1; nodes not used by any
+// 2D element are skipped. Throws InputError on an unreadable or malformed file.
+std::vector<Vec2> read_gmsh_nodes(const std::string& path, const std::string& json_path);
+
+// Signed area (counter-clockwise positive) and point-in-polygon test used by the generator.
+double polygon_signed_area(const std::vector<Vec2>& poly);
+bool point_in_polygon(const Vec2& p, const std::vector<Vec2>& poly);
+
+}  // namespace pfem

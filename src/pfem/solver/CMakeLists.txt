@@ -1,0 +1,2 @@
+# Sources of the solver stage.
+target_sources(pfem PRIVATE)

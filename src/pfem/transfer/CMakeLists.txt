@@ -1,0 +1,2 @@
+# Sources of the transfer stage.
+target_sources(pfem PRIVATE)

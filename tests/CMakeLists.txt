@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# pfem_unit_test(NAME src...): one gtest executable; each TEST becomes a ctest test labelled "unit".
+function(pfem_unit_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE pfem GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# pfem_validation_test(NAME src): one executable, registered as the single ctest test
+# validation.NAME with label "validation"; it writes its numbers under build/validation/NAME/.
+function(pfem_validation_test name)
+  add_executable(validation_${name} ${ARGN})
+  target_link_libraries(validation_${name} PRIVATE pfem GTest::gtest_main)
+  target_compile_definitions(validation_${name} PRIVATE
+    PFEM_VALIDATION_OUT="${CMAKE_BINARY_DIR}/validation/${name}"
+    PFEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_test(NAME validation.${name} COMMAND validation_${name})
+  set_tests_properties(validation.${name} PROPERTIES LABELS validation TIMEOUT 1200)
+endfunction()
+
+add_subdirectory(unit)
+add_subdirectory(validation)

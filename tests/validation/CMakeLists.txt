@@ -1,0 +1,1 @@
+# Validation tests: pfem_validation_test(<case> <case>.cpp)
