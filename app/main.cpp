@@ -1,1 +1,110 @@
-int main(){return 0;}
+// pfem: command-line front end. Exit codes (DESIGN): 0 success, 1 internal error, 2 invalid
+// input (nothing written but the message), 3 numerical failure (last good state kept on disk).
+#include "pfem/driver/run_driver.hpp"
+#include "pfem/io/case.hpp"
+#include "pfem/model/model.hpp"
+#include "pfem/solver/simulation.hpp"
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <iostream>
+
+namespace {
+
+constexpr int kExitOk = 0, kExitInternal = 1, kExitInput = 2, kExitNumerical = 3;
+
+void print_warnings(const pfem::CaseConfig& config) {
+  for (const auto& w : config.warnings) fmt::print(stderr, "warning: {}\n", w);
+}
+
+void print_model_summary(const pfem::CaseConfig& config, const pfem::Simulation& sim) {
+  const auto& m = sim.model();
+  fmt::print("case      : {} ({})\n", config.title, config.source_path);
+  fmt::print("analysis  : {}, scheme {}, dt {} s, end {} s\n",
+             config.analysis == pfem::AnalysisType::Axisymmetric ? "axisymmetric" : "plane strain",
+             config.time.scheme, config.time.dt, config.time.end_time);
+  fmt::print("remeshing : alpha {}, every {} increment(s), {} smoothing\n", config.remesh.alpha,
+             config.remesh.every, config.remesh.smoothing);
+  for (const auto& b : m.bodies)
+    fmt::print("body      : {:<16} {:>8} particles {:>8} triangles {:>3} boundary loop(s)\n",
+               b.name, b.particles.size(), b.triangles.size(), b.boundary_loops.size());
+  fmt::print("particles : {} in total, {} free, mass {:.6g} t\n", m.particles.size(),
+             sim.free_particle_count(), sim.energies().mass);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pfem - Particle Finite Element Method solver for powder-metallurgy processes"};
+  app.require_subcommand(1);
+  std::string case_path, out_dir;
+  bool no_progress = false, quiet = false;
+
+  auto* run = app.add_subcommand("run", "run a case file");
+  run->add_option("case", case_path, "case file (JSON)")->required();
+  run->add_option("--out,-o", out_dir, "output folder (default: out/<case name>)");
+  run->add_flag("--no-progress", no_progress, "do not print the progress line");
+  run->add_flag("--quiet,-q", quiet, "print only errors");
+
+  auto* check = app.add_subcommand("check", "validate a case file and report the initial model");
+  check->add_option("case", case_path, "case file (JSON)")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitInput;
+  }
+
+  try {
+    const pfem::CaseConfig config = pfem::load_case_file(case_path);
+    print_warnings(config);
+    if (check->parsed()) {
+      pfem::Simulation sim(config, pfem::build_model(config));
+      print_model_summary(config, sim);
+      if (sim.triangles().empty())
+        throw pfem::InputError("bodies: no triangle could be built (spacing vs. alpha?)");
+      fmt::print("check     : OK\n");
+      return kExitOk;
+    }
+    // Validate fully (model construction included) before anything is written.
+    {
+      pfem::Model probe_model = pfem::build_model(config);
+      (void)probe_model;
+    }
+    if (out_dir.empty())
+      out_dir = (std::filesystem::path("out") /
+                 std::filesystem::path(case_path).parent_path().filename())
+                    .string();
+    if (!quiet) {
+      fmt::print("pfem run {} -> {}\n", case_path, out_dir);
+      fmt::print("resolved settings:\n{}\n", config.resolved.dump(2));
+    }
+    pfem::RunOptions options;
+    options.out_dir = out_dir;
+    options.progress = !no_progress && !quiet;
+    const pfem::RunResult r = pfem::run_simulation(config, options);
+    if (!quiet || !r.completed)
+      fmt::print("{}: {} increments, {} cut-backs, {} Newton iterations, t = {:.6g} s, "
+                 "wall {:.2f} s, mass change {:.2e}\n",
+                 r.completed ? "completed" : "FAILED", r.increments, r.cutbacks,
+                 r.newton_iterations, r.final_time, r.wall_time,
+                 r.initial_mass > 0 ? (r.final_mass - r.initial_mass) / r.initial_mass : 0.0);
+    if (!r.completed) {
+      fmt::print(stderr, "error: {}\n(last good state written to {})\n", r.message, out_dir);
+      return kExitNumerical;
+    }
+    if (!quiet) fmt::print("results in {}: run.pvd (ParaView), history.csv, summary.json\n", out_dir);
+    return kExitOk;
+  } catch (const pfem::InputError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitInput;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "internal error: {}\n", e.what());
+    return kExitInternal;
+  }
+}

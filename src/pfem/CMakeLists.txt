@@ -8,6 +8,6 @@ if(PLPLOT_FOUND)
 endif()
 target_compile_options(pfem PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # Each stage of the loop lists its own sources.
-foreach(stage common io model geometry contact transfer fem material solver analysis)
+foreach(stage common io model geometry contact transfer fem material solver analysis driver)
   add_subdirectory(${stage})
 endforeach()

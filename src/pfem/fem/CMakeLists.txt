@@ -1,2 +1,1 @@
-# Sources of the fem stage.
-target_sources(pfem PRIVATE)
+target_sources(pfem PRIVATE triangle_kernel.cpp)

@@ -1,2 +1,1 @@
-# Sources of the material stage.
-target_sources(pfem PRIVATE)
+target_sources(pfem PRIVATE linear_elastic.cpp)

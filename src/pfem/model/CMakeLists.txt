@@ -1,1 +1,1 @@
-target_sources(pfem PRIVATE particle_generation.cpp)
+target_sources(pfem PRIVATE particle_generation.cpp model.cpp)

@@ -1,2 +1,1 @@
-# Sources of the solver stage.
-target_sources(pfem PRIVATE)
+target_sources(pfem PRIVATE sparse_system.cpp simulation.cpp)

@@ -1,2 +1,1 @@
-# Sources of the transfer stage.
-target_sources(pfem PRIVATE)
+target_sources(pfem PRIVATE state_transfer.cpp)

@@ -1,0 +1,1 @@
+target_sources(pfem PRIVATE run_driver.cpp)

@@ -1,0 +1,330 @@
+#include "pfem/driver/run_driver.hpp"
+
+#include "pfem/fem/triangle_kernel.hpp"
+#include "pfem/io/png_snapshot.hpp"
+#include "pfem/io/vtk_writer.hpp"
+#include "pfem/model/model.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace pfem {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double nodal_quantity(const Simulation& sim, const std::string& q, int32_t i) {
+  const Particles& P = sim.model().particles;
+  const Voigt s = stress_of(P.state[i]);
+  if (q == "ux") return P.x[i].x() - P.x0[i].x();
+  if (q == "uy") return P.x[i].y() - P.x0[i].y();
+  if (q == "vx") return P.v[i].x();
+  if (q == "vy") return P.v[i].y();
+  if (q == "x") return P.x[i].x();
+  if (q == "y") return P.x[i].y();
+  if (q == "sxx") return s[0];
+  if (q == "syy") return s[1];
+  if (q == "szz") return s[2];
+  if (q == "sxy") return s[3];
+  if (q == "von_mises") return von_mises(s);
+  if (q == "pressure") return (s[0] + s[1] + s[2]) / 3.0;
+  if (q == "density") return P.state[i][kDensityOffset] / units::g_per_cm3;
+  if (q == "body") return P.body[i];
+  if (q == "boundary") return P.on_boundary[i];
+  if (q == "mass") return P.mass[i];
+  if (q == "h") return P.h[i];
+  return std::nan("");
+}
+
+// Writes text to path atomically (tmp + rename).
+void write_text_atomic(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw std::runtime_error("cannot write " + tmp.string());
+    f << text;
+  }
+  fs::rename(tmp, path);
+}
+
+class RunWriter {
+ public:
+  RunWriter(const CaseConfig& config, const RunOptions& options, const Simulation& sim)
+      : config_(config), dir_(options.out_dir) {
+    if (dir_.empty()) return;
+    fs::create_directories(dir_ / "vtu");
+    if (config.output.png) fs::create_directories(dir_ / "png");
+    // Remove the products of an earlier run so nothing stale is mixed into this one.
+    for (const char* f : {"history.csv", "summary.json", "run.pvd"}) fs::remove(dir_ / f);
+    for (const char* sub : {"vtu", "png"})
+      if (fs::exists(dir_ / sub))
+        for (auto& entry : fs::directory_iterator(dir_ / sub)) fs::remove(entry.path());
+    write_text_atomic(dir_ / "case.resolved.json", config.resolved.dump(2) + "\n");
+    pvd_ = std::make_unique<PvdCollection>((dir_ / "run.pvd").string());
+    history_.open(dir_ / "history.csv");
+    if (!history_) throw std::runtime_error("cannot write " + (dir_ / "history.csv").string());
+    history_ << "increment,time,dt,newton_iterations,residual,remeshed,triangles,free_particles,"
+                "total_mass,mesh_mass,kinetic_energy,strain_energy,gravity_potential,"
+                "external_work";
+    for (std::size_t k = 0; k < sim.model().dirichlet.size(); ++k)
+      history_ << fmt::format(",bc{}_fx,bc{}_fy", k, k);
+    for (const Probe& p : sim.model().probes) history_ << "," << p.name;
+    history_ << "\n";
+    summary_status("running", "", RunResult{}, sim);
+  }
+
+  void history_row(const Simulation& sim, double dt, const StepReport& r) {
+    if (dir_.empty()) return;
+    const Energies E = sim.energies();
+    history_ << fmt::format("{},{:.10g},{:.6g},{},{:.3e},{},{},{},{:.15g},{:.15g},{:.10g},{:.10g},"
+                            "{:.10g},{:.10g}",
+                            sim.increment(), sim.time(), dt, r.iterations, r.residual,
+                            int(r.remeshed), sim.triangles().size(), sim.free_particle_count(),
+                            E.mass, E.mesh_mass, E.kinetic, E.strain, E.gravity_potential,
+                            E.external_work);
+    for (const Vec2& f : sim.reactions()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
+    for (const Probe& p : sim.model().probes)
+      history_ << fmt::format(",{:.12g}", probe_value(sim, p));
+    history_ << "\n";
+    history_.flush();
+  }
+
+  void snapshot(const Simulation& sim) {
+    if (dir_.empty()) return;
+    const Particles& P = sim.model().particles;
+    const std::size_t n = P.size();
+    VtuSnapshot snap;
+    snap.points = &P.x;
+    snap.triangles = &sim.triangles();
+    snap.time = sim.time();
+    for (std::size_t i = 0; i < n; ++i)
+      if (P.is_free[i]) snap.vertex_cells.push_back(static_cast<int32_t>(i));
+    auto vec_field = [&](const char* name, auto get) {
+      FieldData f{name, 2, std::vector<double>(2 * n)};
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec2 v = get(i);
+        f.values[2 * i] = v.x();
+        f.values[2 * i + 1] = v.y();
+      }
+      snap.point_fields.push_back(std::move(f));
+    };
+    vec_field("displacement", [&](std::size_t i) { return Vec2(P.x[i] - P.x0[i]); });
+    vec_field("velocity", [&](std::size_t i) { return P.v[i]; });
+    vec_field("acceleration", [&](std::size_t i) { return P.a[i]; });
+    vec_field("normal", [&](std::size_t i) { return P.normal[i]; });
+    FieldData stress{"stress", 9, std::vector<double>(9 * n, 0.0)};
+    for (std::size_t i = 0; i < n; ++i) {
+      const Voigt s = stress_of(P.state[i]);
+      const double t[9] = {s[0], s[3], 0, s[3], s[1], 0, 0, 0, s[2]};
+      std::copy(t, t + 9, stress.values.begin() + 9 * i);
+    }
+    snap.point_fields.push_back(std::move(stress));
+    for (const char* name : {"von_mises", "pressure", "density", "body", "boundary", "mass", "h"}) {
+      FieldData f{name, 1, {}};
+      nodal_scalar_field(sim, name, f.values);
+      snap.point_fields.push_back(std::move(f));
+    }
+    FieldData free_flag{"free", 1, std::vector<double>(n)};
+    for (std::size_t i = 0; i < n; ++i) free_flag.values[i] = P.is_free[i];
+    snap.point_fields.push_back(std::move(free_flag));
+    // Cell data: triangles first, then the vertex cells.
+    const auto& tris = sim.triangles();
+    const std::size_t nc = tris.size() + snap.vertex_cells.size();
+    FieldData cbody{"cell_body", 1, std::vector<double>(nc)}, cvm{"cell_von_mises", 1,
+                                                                   std::vector<double>(nc)};
+    FieldData cdens{"cell_density", 1, std::vector<double>(nc)};
+    for (std::size_t e = 0; e < tris.size(); ++e) {
+      cbody.values[e] = sim.triangle_body()[e];
+      cvm.values[e] = von_mises(stress_of(sim.gauss_state()[e]));
+      cdens.values[e] = sim.gauss_state()[e][kDensityOffset] / units::g_per_cm3;
+    }
+    for (std::size_t k = 0; k < snap.vertex_cells.size(); ++k) {
+      const int32_t i = snap.vertex_cells[k];
+      cbody.values[tris.size() + k] = P.body[i];
+      cvm.values[tris.size() + k] = von_mises(stress_of(P.state[i]));
+      cdens.values[tris.size() + k] = P.state[i][kDensityOffset] / units::g_per_cm3;
+    }
+    snap.cell_fields = {std::move(cbody), std::move(cvm), std::move(cdens)};
+    const std::string name = fmt::format("vtu/step_{:06d}.vtu", sim.increment());
+    if (config_.output.vtu) {
+      write_vtu((dir_ / name).string(), snap);
+      pvd_->add(sim.time(), name);
+    }
+    if (config_.output.png) {
+      const PngConfig& pc = config_.output.png_options;
+      std::vector<double> field;
+      nodal_scalar_field(sim, pc.field, field);
+      PngOptions opt;
+      opt.width = pc.width;
+      opt.height = pc.height;
+      opt.range = pc.range;
+      opt.show_mesh = pc.show_mesh;
+      opt.title = fmt::format("{}   t = {:.4g} s   increment {}", config_.title, sim.time(),
+                              sim.increment());
+      opt.field_label = pc.field;
+      write_field_png((dir_ / fmt::format("png/{}_{:06d}.png", pc.field, sim.increment())).string(),
+                      P.x, sim.triangles(), field, snap.vertex_cells, opt);
+    }
+    ++snapshots_;
+  }
+
+  void summary_status(const std::string& status, const std::string& message, const RunResult& r,
+                      const Simulation& sim) {
+    if (dir_.empty()) return;
+    const PhaseTimes& t = sim.times();
+    nlohmann::json j;
+    j["status"] = status;
+    j["message"] = message;
+    j["title"] = config_.title;
+    j["case"] = config_.source_path;
+    j["particles"] = sim.model().particles.size();
+    j["bodies"] = sim.model().bodies.size();
+    j["triangles"] = sim.triangles().size();
+    j["free_particles"] = sim.free_particle_count();
+    j["increments"] = r.increments;
+    j["cutbacks"] = r.cutbacks;
+    j["newton_iterations"] = r.newton_iterations;
+    j["final_time"] = sim.time();
+    j["end_time"] = config_.time.end_time;
+    j["initial_mass"] = r.initial_mass;
+    j["final_mass"] = sim.energies().mass;
+    j["relative_mass_change"] =
+        r.initial_mass > 0 ? (sim.energies().mass - r.initial_mass) / r.initial_mass : 0.0;
+    j["snapshots"] = snapshots_;
+    j["wall_time_s"] = r.wall_time;
+    j["phase_times_s"] = {{"remesh", t.remesh},     {"assemble", t.assemble},
+                          {"solve", t.solve},       {"transfer", t.transfer},
+                          {"output", t.output}};
+    write_text_atomic(dir_ / "summary.json", j.dump(2) + "\n");
+  }
+
+ private:
+  const CaseConfig& config_;
+  fs::path dir_;
+  std::unique_ptr<PvdCollection> pvd_;
+  std::ofstream history_;
+  int snapshots_ = 0;
+};
+
+class Progress {
+ public:
+  explicit Progress(bool enabled) : enabled_(enabled), tty_(isatty(2)) {}
+  void update(const Simulation& sim, double end_time, double dt, const StepReport& r,
+              bool force = false) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (!force && since < (tty_ ? 0.5 : 10.0)) return;
+    last_ = now;
+    const double wall = std::chrono::duration<double>(now - start_).count();
+    const double frac = end_time > 0 ? sim.time() / end_time : 1;
+    const double eta = frac > 0 ? wall * (1 - frac) / frac : 0;
+    const double rate = wall > 0 ? sim.increment() / wall : 0;
+    std::fprintf(stderr, "%sincrement %zu  t = %.5g / %.5g s  dt = %.3g  newton %d  | %.1f inc/s  ETA %.0f s%s",
+                 tty_ ? "\r" : "", sim.increment(), sim.time(), end_time, dt, r.iterations, rate,
+                 eta, tty_ ? "   " : "\n");
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool enabled_, tty_;
+  Clock::time_point start_ = Clock::now(), last_ = Clock::now();
+};
+
+}  // namespace
+
+bool nodal_scalar_field(const Simulation& sim, const std::string& name, std::vector<double>& out) {
+  const std::size_t n = sim.model().particles.size();
+  out.resize(n);
+  if (std::isnan(nodal_quantity(sim, name, 0))) return false;
+  for (std::size_t i = 0; i < n; ++i) out[i] = nodal_quantity(sim, name, static_cast<int32_t>(i));
+  return true;
+}
+
+double probe_value(const Simulation& sim, const Probe& probe) {
+  double sum = 0;
+  for (int32_t i : probe.particles) sum += nodal_quantity(sim, probe.quantity, i);
+  return sum / double(probe.particles.size());
+}
+
+RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
+                         const IncrementObserver& observer) {
+  const auto wall0 = Clock::now();
+  Simulation sim(config, build_model(config));
+  RunResult result;
+  result.initial_mass = sim.energies().mass;
+  RunWriter writer(config, options, sim);
+  auto timed_snapshot = [&] {
+    const auto t0 = Clock::now();
+    writer.snapshot(sim);
+    sim.times().output += std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  timed_snapshot();
+  Progress progress(options.progress && config.output.progress);
+
+  const double dt_nominal = config.time.dt;
+  const double end = config.time.end_time;
+  const double min_dt = config.time.min_dt > 0
+                            ? config.time.min_dt
+                            : dt_nominal / std::pow(2.0, config.time.max_cutbacks);
+  double dt = dt_nominal;
+  int successes_since_cut = 0;
+  std::size_t since_output = 0;
+  StepReport last;
+  while (sim.time() < end * (1 - 1e-12)) {
+    double step = std::min(dt, end - sim.time());
+    if (end - sim.time() - step < 1e-6 * dt_nominal) step = end - sim.time();
+    StepReport r = sim.advance(step);
+    if (!r.converged) {
+      ++result.cutbacks;
+      dt = step / 2;
+      successes_since_cut = 0;
+      if (dt < min_dt * (1 - 1e-12)) {
+        result.message = fmt::format("increment {} at t = {:.6g} s failed after {} cut-backs: {}",
+                                     sim.increment() + 1, sim.time(), config.time.max_cutbacks,
+                                     r.message);
+        break;
+      }
+      continue;
+    }
+    last = r;
+    result.newton_iterations += r.iterations;
+    // Grow the step back towards the nominal one after a run of successes.
+    if (dt < dt_nominal && ++successes_since_cut >= 3) {
+      dt = std::min(dt_nominal, 2 * dt);
+      successes_since_cut = 0;
+    }
+    writer.history_row(sim, step, r);
+    if (observer) observer(sim, r);
+    const bool at_end = sim.time() >= end * (1 - 1e-12);
+    if (++since_output >= static_cast<std::size_t>(config.output.every) || at_end) {
+      timed_snapshot();
+      since_output = 0;
+    }
+    progress.update(sim, end, step, r, at_end);
+  }
+  progress.finish();
+  result.completed = result.message.empty();
+  result.increments = sim.increment();
+  result.final_time = sim.time();
+  result.final_mass = sim.energies().mass;
+  result.wall_time = std::chrono::duration<double>(Clock::now() - wall0).count();
+  if (!result.completed && since_output > 0) timed_snapshot();  // keep the last good state
+  writer.summary_status(result.completed ? "completed" : "failed", result.message, result, sim);
+  return result;
+}
+
+}  // namespace pfem

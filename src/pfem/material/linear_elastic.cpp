@@ -1,0 +1,44 @@
+#include "pfem/material/linear_elastic.hpp"
+
+#include <Eigen/LU>
+#include <fmt/format.h>
+
+namespace pfem {
+
+Mat4 isotropic_elasticity(double E, double nu) {
+  const double lambda = E * nu / ((1 + nu) * (1 - 2 * nu));
+  const double mu = E / (2 * (1 + nu));
+  Mat4 C = Mat4::Zero();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) C(i, j) = lambda + (i == j ? 2 * mu : 0);
+  C(3, 3) = mu;
+  return C;
+}
+
+LinearElastic::LinearElastic(double E, double nu, double density) {
+  C_ = isotropic_elasticity(E, nu);
+  compliance_ = C_.inverse();
+  reference_density = density;
+  young = E;
+  poisson = nu;
+}
+
+void LinearElastic::update(const MaterialPointInput& in, MaterialPointOutput& out) const {
+  out.S = stress_of(*in.state_n) + C_ * in.E;
+  out.tangent = C_;
+  out.state = *in.state_n;
+}
+
+double LinearElastic::strain_energy_density(const StateVec& state) const {
+  const Voigt s = stress_of(state);
+  return 0.5 * s.dot(compliance_ * s);
+}
+
+std::unique_ptr<Material> make_material(const MaterialConfig& config) {
+  if (config.type == "linear_elastic")
+    return std::make_unique<LinearElastic>(config.E, config.nu, config.density);
+  throw InputError(fmt::format("materials.{}.type: unknown material type '{}'", config.name,
+                               config.type));
+}
+
+}  // namespace pfem

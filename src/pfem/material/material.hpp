@@ -1,0 +1,43 @@
+// The one material-point interface (DESIGN: strategies instead of class explosions).
+#pragma once
+#include "pfem/common/types.hpp"
+#include "pfem/io/case.hpp"
+
+#include <memory>
+#include <string>
+
+namespace pfem {
+
+// What a material sees at one Gauss point for one increment.
+struct MaterialPointInput {
+  Voigt E;                 // Green-Lagrange strain of the step relative to t_n, [xx yy zz 2xy]
+  const StateVec* state_n; // state at t_n; its stress is the Cauchy stress at t_n (= S at E = 0)
+  double dt = 0;
+  double J = 1;            // volume ratio of the step (for density-dependent models)
+};
+
+struct MaterialPointOutput {
+  Voigt S;                 // 2nd Piola-Kirchhoff stress relative to t_n
+  Mat4 tangent;            // dS/dE
+  StateVec state;          // updated internal variables (stress and density are set by the caller)
+};
+
+class Material {
+ public:
+  virtual ~Material() = default;
+  virtual std::string type() const = 0;
+  virtual void update(const MaterialPointInput& in, MaterialPointOutput& out) const = 0;
+  // False when the tangent is not symmetric: the solver then uses LU (UMFPACK).
+  virtual bool symmetric_tangent() const { return true; }
+  // Stored elastic energy per unit volume of a state (for energy balances in history.csv).
+  virtual double strain_energy_density(const StateVec& state) const { return 0; }
+  // Initialise the internal variables of a fresh particle.
+  virtual void initialise_state(StateVec& state) const {}
+  double reference_density = 0;  // tonne/mm^3
+  // Elastic moduli used for estimates (critical time step, penalty scaling).
+  double young = 0, poisson = 0;
+};
+
+std::unique_ptr<Material> make_material(const MaterialConfig& config);
+
+}  // namespace pfem

@@ -1,0 +1,488 @@
+#include "pfem/solver/simulation.hpp"
+
+#include "pfem/fem/triangle_kernel.hpp"
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace pfem {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Newmark/Bossak constants (eqs. 2.56-2.57 and 2.68-2.78). Quasi-static: no inertia.
+struct TimeScheme {
+  bool dynamic = false;
+  double beta = 0.25, gamma = 0.5, alpha_b = 0.0;
+  static TimeScheme from(const TimeConfig& t) {
+    TimeScheme s;
+    if (t.scheme == "newmark") {
+      s.dynamic = true;
+      s.beta = t.newmark_beta;
+      s.gamma = t.newmark_gamma;
+    } else if (t.scheme == "bossak") {
+      s.dynamic = true;
+      s.alpha_b = t.bossak_alpha;
+      s.gamma = 0.5 - s.alpha_b;                           // eq. 2.73
+      s.beta = 0.25 * (1 - s.alpha_b) * (1 - s.alpha_b);  // eq. 2.73
+    }
+    return s;
+  }
+  // a_{n+1} = a0 du - a2 v_n - a3 a_n ; v_{n+1} = v_n + dt((1-gamma) a_n + gamma a_{n+1})
+  Vec2 acceleration(const Vec2& du, const Vec2& v, const Vec2& a, double dt) const {
+    return du / (beta * dt * dt) - v / (beta * dt) - (0.5 / beta - 1.0) * a;
+  }
+  Vec2 velocity(const Vec2& v, const Vec2& a, const Vec2& a_new, double dt) const {
+    return v + dt * ((1 - gamma) * a + gamma * a_new);
+  }
+};
+
+double integrate_table(const TimeTable& table, int col, double t0, double t1) {
+  // Exact integral of the piecewise-linear table over [t0, t1] (split at breakpoints).
+  std::vector<double> cuts{t0};
+  for (double tk : table.t)
+    if (tk > t0 && tk < t1) cuts.push_back(tk);
+  cuts.push_back(t1);
+  double sum = 0;
+  for (std::size_t k = 0; k + 1 < cuts.size(); ++k)
+    sum += 0.5 * (cuts[k + 1] - cuts[k]) * (table.at(cuts[k])[col] + table.at(cuts[k + 1])[col]);
+  return sum;
+}
+
+}  // namespace
+
+Simulation::Simulation(const CaseConfig& config, Model model)
+    : config_(config), model_(std::move(model)) {
+  const std::size_t n = model_.particles.size();
+  previous_increment_.assign(n, Vec2::Zero());
+  last_external_.assign(n, Vec2::Zero());
+  reactions_.assign(model_.dirichlet.size(), Vec2::Zero());
+  remesh();
+  set_initial_masses();
+  compute_energies();
+}
+
+std::size_t Simulation::free_particle_count() const {
+  std::size_t k = 0;
+  for (uint8_t f : model_.particles.is_free) k += f;
+  return k;
+}
+
+void Simulation::remesh() {
+  const auto t0 = Clock::now();
+  Particles& P = model_.particles;
+  triangles_.clear();
+  triangle_body_.clear();
+  AlphaShapeParams params;
+  params.alpha = config_.remesh.alpha;
+  const bool keep_connectivity = mesh_ever_built_ && config_.remesh.every == 0;
+  for (std::size_t b = 0; b < model_.bodies.size(); ++b) {
+    Body& body = model_.bodies[b];
+    const auto& ids = body.particles;
+    std::vector<Vec2> pts(ids.size());
+    for (std::size_t k = 0; k < ids.size(); ++k) pts[k] = P.x[ids[k]];
+    BodyMesh mesh;
+    if (keep_connectivity) {
+      // Keep the t = 0 connectivity (remeshing disabled); only boundary data is refreshed.
+      std::vector<int32_t> local(P.size(), -1);
+      for (std::size_t k = 0; k < ids.size(); ++k) local[ids[k]] = static_cast<int32_t>(k);
+      for (const Triangle& t : body.triangles)
+        mesh.triangles.push_back({local[t[0]], local[t[1]], local[t[2]]});
+      mesh.nodal_h.resize(ids.size());
+      for (std::size_t k = 0; k < ids.size(); ++k) mesh.nodal_h[k] = P.h[ids[k]];
+      extract_boundary(pts, mesh);
+    } else {
+      mesh = build_alpha_shape_mesh(pts, params);
+    }
+    body.triangles.clear();
+    for (const Triangle& t : mesh.triangles) {
+      body.triangles.push_back({ids[t[0]], ids[t[1]], ids[t[2]]});
+      triangles_.push_back(body.triangles.back());
+      triangle_body_.push_back(static_cast<int32_t>(b));
+    }
+    body.boundary_edges.clear();
+    for (const auto& e : mesh.boundary_edges) body.boundary_edges.push_back({ids[e[0]], ids[e[1]]});
+    body.boundary_loops.clear();
+    for (const auto& loop : mesh.boundary_loops) {
+      body.boundary_loops.emplace_back();
+      for (int32_t k : loop) body.boundary_loops.back().push_back(ids[k]);
+    }
+    body.n_components = mesh.n_components;
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const int32_t i = ids[k];
+      P.h[i] = mesh.nodal_h[k];
+      P.on_boundary[i] = mesh.on_boundary[k];
+      P.is_free[i] = mesh.is_free[k];
+      P.normal[i] = mesh.normals[k];
+    }
+  }
+  times_.remesh += seconds_since(t0);
+  const auto t1 = Clock::now();
+  interpolate_to_gauss_points(triangles_, P.state, gauss_old_);
+  times_.transfer += seconds_since(t1);
+  mesh_current_ = true;
+  mesh_ever_built_ = true;
+}
+
+void Simulation::set_initial_masses() {
+  // Constant particle masses from density x lumped nodal volume of the t = 0 mesh (eq. 2.79).
+  Particles& P = model_.particles;
+  std::fill(P.mass.begin(), P.mass.end(), 0.0);
+  for (std::size_t e = 0; e < triangles_.size(); ++e) {
+    const Triangle& t = triangles_[e];
+    const TriangleGeometry g = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]},
+                                                 model_.analysis, model_.thickness);
+    const double m = gauss_old_[e][kDensityOffset] * g.weight / 3.0;
+    for (int a = 0; a < 3; ++a) P.mass[t[a]] += m;
+  }
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    if (P.mass[i] > 0) continue;
+    // A particle in no triangle at t = 0: give it the mass of a square cell of its spacing.
+    const double s = P.h[i] > 0 ? P.h[i] : model_.initial_spacing;
+    const double w = model_.analysis == AnalysisType::Axisymmetric ? 2 * M_PI * P.x[i].x()
+                                                                    : model_.thickness;
+    P.mass[i] = P.state[i][kDensityOffset] * s * s * w;
+  }
+}
+
+StepReport Simulation::advance(double dt) {
+  StepReport report;
+  Particles& P = model_.particles;
+  const std::size_t n = P.size();
+  const AnalysisType type = model_.analysis;
+  const TimeScheme scheme = TimeScheme::from(config_.time);
+  const double t_new = time_ + dt;
+
+  if (!mesh_current_) {
+    remesh();
+    report.remeshed = true;
+  }
+  const std::size_t ne = triangles_.size();
+
+  // Equation numbering: particles in the mesh, minus prescribed components.
+  std::vector<uint8_t> in_mesh(n, 0);
+  for (const Triangle& t : triangles_)
+    for (int a = 0; a < 3; ++a) in_mesh[t[a]] = 1;
+  std::vector<Vec2> du(n, Vec2::Zero());
+  std::vector<std::array<uint8_t, 2>> prescribed(n, {0, 0});
+  for (const DirichletCondition& d : model_.dirichlet) {
+    for (int32_t i : d.particles) {
+      Vec2 target = du[i];
+      if (d.rotation) {
+        const double th = d.table.empty() ? d.value.at(0) : d.table.at(t_new)[0];
+        const Eigen::Rotation2D<double> R(th);
+        target = d.center + R * (P.x0[i] - d.center) - P.x[i];
+      }
+      int col = 0;
+      for (int c = 0; c < 2; ++c) {
+        if (!d.components[c]) continue;
+        prescribed[i][c] = 1;
+        if (d.rotation) {
+          du[i][c] = target[c];
+        } else if (d.type == "fixed") {
+          du[i][c] = 0;
+        } else if (d.type == "displacement") {
+          const double value = d.table.empty() ? d.value.at(col) : d.table.at(t_new)[col];
+          du[i][c] = (P.x0[i][c] + value) - P.x[i][c];
+        } else {  // velocity
+          du[i][c] = d.table.empty() ? d.value.at(col) * dt
+                                     : integrate_table(d.table, col, time_, t_new);
+        }
+        ++col;
+      }
+    }
+  }
+  DofMap dofs;
+  dofs.eq.assign(2 * n, -1);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 2; ++c)
+      if (in_mesh[i] && !prescribed[i][c]) dofs.eq[2 * i + c] = dofs.n_free++;
+
+  // Predictor for the free components (Cuadro 2.1 step 3).
+  const std::string& pred = config_.time.predictor;
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 2; ++c) {
+      if (dofs.eq[2 * i + c] < 0) continue;
+      if (pred == "previous" && last_dt_ > 0)
+        du[i][c] = previous_increment_[i][c] * dt / last_dt_;
+      else if (pred == "newmark" && scheme.dynamic)
+        du[i][c] = dt * P.v[i][c] + (0.5 - scheme.beta) * dt * dt * P.a[i][c];
+      else
+        du[i][c] = 0;
+    }
+
+  auto t_asm = Clock::now();
+  SparsePattern pattern;
+  pattern.build(dofs, n, triangles_);
+  SparseMatrix K = pattern.make_matrix();
+  std::vector<int32_t> diagonal(dofs.n_free, -1);
+  for (int32_t col = 0; col < dofs.n_free; ++col)
+    for (SparseMatrix::InnerIterator it(K, col); it; ++it)
+      if (it.row() == col) diagonal[col] = static_cast<int32_t>(&it.value() - K.valuePtr());
+
+  // Reference-configuration geometry of the increment (fixed during Newton).
+  std::vector<TriangleGeometry> geom(ne);
+#pragma omp parallel for schedule(static)
+  for (std::size_t e = 0; e < ne; ++e) {
+    const Triangle& t = triangles_[e];
+    geom[e] = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, type, model_.thickness);
+  }
+
+  // External forces at t_{n+1} on the t_n geometry: gravity (lumped) and surface loads.
+  std::vector<Vec2> fext(n, Vec2::Zero());
+  for (std::size_t i = 0; i < n; ++i) fext[i] = P.mass[i] * model_.gravity;
+  for (const SurfaceLoad& load : model_.loads) {
+    const double f = load.factor(t_new);
+    if (load.type == "point_force") {
+      const Vec2 F(load.value[0], load.value[1]);
+      for (int32_t i : load.particles) fext[i] += f * F / double(load.particles.size());
+      continue;
+    }
+    for (const Body& body : model_.bodies)
+      for (const auto& e : body.boundary_edges) {
+        const int32_t ia = e[0], ib = e[1];
+        if (!load.selected[ia] || !load.selected[ib]) continue;
+        const Vec2 xa = P.x[ia], xb = P.x[ib];
+        const Vec2 d = xb - xa;
+        const double L = d.norm();
+        const Vec2 normal = Vec2(d.y(), -d.x()) / L;  // outward (body on the left)
+        const Vec2 traction = load.type == "pressure" ? Vec2(-f * load.value[0] * normal)
+                                                      : Vec2(f * Vec2(load.value[0], load.value[1]));
+        if (type == AnalysisType::Axisymmetric) {
+          // Consistent linear-edge integral of N_a * 2 pi r.
+          fext[ia] += traction * 2 * M_PI * L * (2 * xa.x() + xb.x()) / 6.0;
+          fext[ib] += traction * 2 * M_PI * L * (xa.x() + 2 * xb.x()) / 6.0;
+        } else {
+          fext[ia] += traction * L * model_.thickness / 2.0;
+          fext[ib] += traction * L * model_.thickness / 2.0;
+        }
+      }
+  }
+  times_.assemble += seconds_since(t_asm);
+
+  // Newton-Raphson on du.
+  const double rayleigh_a = config_.time.rayleigh_mass, rayleigh_b = config_.time.rayleigh_stiffness;
+  const double c_acc = scheme.dynamic ? (1 - scheme.alpha_b) / (scheme.beta * dt * dt) : 0;
+  const double c_vel = scheme.dynamic ? scheme.gamma / (scheme.beta * dt) : 0;
+  std::vector<Vec2> fint(n), residual(n);
+  bool symmetric = true;
+  for (const auto& m : model_.materials) symmetric = symmetric && m.get()->symmetric_tangent();
+  LinearSolver solver;
+  solver.set_policy(config_.newton.linear_solver);
+  gauss_new_.resize(ne);
+  VectorX rhs(dofs.n_free), delta(dofs.n_free);
+  double du_norm_ref = 0;
+  for (int it = 1; it <= config_.newton.max_iterations + 1; ++it) {
+    t_asm = Clock::now();
+    std::fill(K.valuePtr(), K.valuePtr() + K.nonZeros(), 0.0);
+    std::fill(fint.begin(), fint.end(), Vec2::Zero());
+    std::vector<Vec2> v_new(n), a_new(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (scheme.dynamic) {
+        a_new[i] = scheme.acceleration(du[i], P.v[i], P.a[i], dt);
+        v_new[i] = scheme.velocity(P.v[i], P.a[i], a_new[i], dt);
+      } else {
+        a_new[i].setZero();
+        v_new[i] = du[i] / dt;
+      }
+    }
+    bool element_failure = false;
+#pragma omp parallel for schedule(static)
+    for (std::size_t e = 0; e < ne; ++e) {
+      const Triangle& t = triangles_[e];
+      const TriangleGeometry& g = geom[e];
+      Vec6 due;
+      for (int a = 0; a < 3; ++a) due.segment<2>(2 * a) = du[t[a]];
+      const StepDeformation d = step_deformation(g, due, type);
+      if (!(d.J > 0)) {
+        element_failure = true;
+        continue;
+      }
+      const StrainOperator B = strain_operator(g, d, type);
+      MaterialPointInput in;
+      in.E = d.E;
+      in.state_n = &gauss_old_[e];
+      in.dt = dt;
+      in.J = d.J;
+      MaterialPointOutput out;
+      const Material& mat = *model_.materials[model_.bodies[triangle_body_[e]].material];
+      mat.update(in, out);
+      Vec6 fe = internal_force(g, B, out.S);
+      Mat6 Ke = tangent_stiffness(g, B, out.tangent, out.S, type);
+      if (rayleigh_b > 0 && scheme.dynamic) {
+        Vec6 ve;
+        for (int a = 0; a < 3; ++a) ve.segment<2>(2 * a) = v_new[t[a]];
+        fe += rayleigh_b * Ke * ve;
+        Ke *= 1.0 + rayleigh_b * c_vel;
+      }
+      StateVec s = out.state;
+      s.segment<4>(kStressOffset) = push_forward(out.S, d);
+      s[kDensityOffset] = gauss_old_[e][kDensityOffset] / d.J;  // mass conservation
+      gauss_new_[e] = s;
+      scatter_add(K.valuePtr(), pattern.scatter(e), Ke);
+      for (int a = 0; a < 3; ++a)
+        for (int c = 0; c < 2; ++c) {
+#pragma omp atomic
+          fint[t[a]][c] += fe[2 * a + c];
+        }
+    }
+    if (element_failure) {
+      report.message = fmt::format("inverted element in Newton iteration {}", it);
+      times_.assemble += seconds_since(t_asm);
+      return report;
+    }
+    // Residual R = F_ext - F_int - M((1 - alpha_B) a_{n+1} + alpha_B a_n) - a_R M v (eq. 2.19).
+    double ref = 0, res = 0;
+    Eigen::Vector2d ref_parts = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec2 inertia = Vec2::Zero();
+      if (scheme.dynamic && in_mesh[i])
+        inertia = P.mass[i] * ((1 - scheme.alpha_b) * a_new[i] + scheme.alpha_b * P.a[i] +
+                               rayleigh_a * v_new[i]);
+      residual[i] = in_mesh[i] ? Vec2(fext[i] - fint[i] - inertia) : Vec2::Zero();
+      ref_parts[0] += fint[i].squaredNorm() + inertia.squaredNorm();
+      ref_parts[1] += fext[i].squaredNorm();
+      for (int c = 0; c < 2; ++c) {
+        const int32_t q = dofs.eq[2 * i + c];
+        if (q < 0) continue;
+        rhs[q] = residual[i][c];
+        res += residual[i][c] * residual[i][c];
+        if (diagonal[q] >= 0)
+          K.valuePtr()[diagonal[q]] += P.mass[i] * (c_acc + rayleigh_a * c_vel);
+      }
+    }
+    ref = std::sqrt(std::max(ref_parts[0], ref_parts[1]));
+    res = std::sqrt(res);
+    times_.assemble += seconds_since(t_asm);
+    const double rel_res = ref > 0 ? res / ref : res;
+    report.residual = rel_res;
+    report.iterations = it - 1;
+    if (!std::isfinite(rel_res)) {
+      report.message = "non-finite residual";
+      return report;
+    }
+    const bool res_ok = rel_res <= config_.newton.residual_tolerance || res < 1e-300;
+    const bool du_ok = it > 1 && report.displacement <= config_.newton.displacement_tolerance &&
+                       rel_res <= std::sqrt(config_.newton.residual_tolerance);
+    if (res_ok || du_ok || dofs.n_free == 0) {
+      report.converged = true;
+      break;
+    }
+    if (it > config_.newton.max_iterations) {
+      report.message = fmt::format("Newton did not converge in {} iterations (residual {:.3e})",
+                                   config_.newton.max_iterations, rel_res);
+      return report;
+    }
+    const auto t_solve = Clock::now();
+    const bool ok = solver.factorize_and_solve(K, symmetric, rhs, delta, it == 1);
+    times_.solve += seconds_since(t_solve);
+    report.backend = solver.last_backend();
+    if (!ok) {
+      report.message = solver.message();
+      return report;
+    }
+    double dnorm = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 2; ++c) {
+        const int32_t q = dofs.eq[2 * i + c];
+        if (q < 0) continue;
+        du[i][c] += delta[q];
+        dnorm += delta[q] * delta[q];
+      }
+    du_norm_ref = 0;
+    for (std::size_t i = 0; i < n; ++i) du_norm_ref += du[i].squaredNorm();
+    report.displacement = std::sqrt(dnorm) / std::max(std::sqrt(du_norm_ref), 1e-300);
+  }
+
+  // Converged: reactions, transfer, then move the particles.
+  for (std::size_t k = 0; k < model_.dirichlet.size(); ++k) {
+    Vec2 r = Vec2::Zero();
+    const DirichletCondition& d = model_.dirichlet[k];
+    for (int32_t i : d.particles)
+      for (int c = 0; c < 2; ++c)
+        if (d.components[c]) r[c] -= residual[i][c];
+    reactions_[k] = r;
+  }
+  const auto t_tr = Clock::now();
+  std::vector<double> weights(ne);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const Triangle& t = triangles_[e];
+    weights[e] = triangle_geometry({P.x[t[0]] + du[t[0]], P.x[t[1]] + du[t[1]],
+                                    P.x[t[2]] + du[t[2]]},
+                                   type, model_.thickness)
+                     .weight;
+  }
+  smooth_to_nodes(triangles_, weights, gauss_new_, gauss_old_,
+                  config_.remesh.smoothing == "total" ? SmoothingMode::Total
+                                                      : SmoothingMode::Incremental,
+                  P.state);
+  gauss_old_.swap(gauss_new_);
+  times_.transfer += seconds_since(t_tr);
+
+  double work = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in_mesh[i]) {
+      work += 0.5 * (last_external_[i] + fext[i]).dot(du[i]);
+      if (scheme.dynamic) {
+        const Vec2 a_new = scheme.acceleration(du[i], P.v[i], P.a[i], dt);
+        P.v[i] = scheme.velocity(P.v[i], P.a[i], a_new, dt);
+        P.a[i] = a_new;
+      } else {
+        P.v[i] = du[i] / dt;
+        P.a[i].setZero();
+      }
+      P.x[i] += du[i];
+    } else if (prescribed[i][0] || prescribed[i][1]) {
+      P.v[i] = du[i] / dt;
+      P.x[i] += du[i];
+    } else if (scheme.dynamic) {
+      // Free particle (no element): ballistic flight under gravity until it reconnects.
+      du[i] = P.v[i] * dt + 0.5 * dt * dt * model_.gravity;
+      P.x[i] += du[i];
+      P.v[i] += dt * model_.gravity;
+      P.a[i] = model_.gravity;
+    }
+    previous_increment_[i] = du[i];
+  }
+  energies_.external_work += work;
+  last_external_ = fext;
+  time_ = t_new;
+  last_dt_ = dt;
+  ++increment_;
+  // Remesh at the next increment when scheduled; otherwise the connectivity is kept and the
+  // Gauss-point state stays on its elements (no transfer needed).
+  const int every = config_.remesh.every;
+  mesh_current_ = !(every > 0 && increment_ % every == 0);
+  compute_energies();
+  return report;
+}
+
+void Simulation::compute_energies() {
+  const Particles& P = model_.particles;
+  Energies E;
+  E.external_work = energies_.external_work;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    E.kinetic += 0.5 * P.mass[i] * P.v[i].squaredNorm();
+    E.gravity_potential -= P.mass[i] * model_.gravity.dot(P.x[i]);
+    E.mass += P.mass[i];
+  }
+  for (std::size_t e = 0; e < triangles_.size(); ++e) {
+    const Triangle& t = triangles_[e];
+    const double w = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, model_.analysis,
+                                       model_.thickness)
+                         .weight;
+    const Material& mat = *model_.materials[model_.bodies[triangle_body_[e]].material];
+    E.strain += w * mat.strain_energy_density(gauss_old_[e]);
+    E.mesh_mass += w * gauss_old_[e][kDensityOffset];
+  }
+  energies_ = E;
+}
+
+}  // namespace pfem

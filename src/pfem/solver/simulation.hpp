@@ -1,0 +1,89 @@
+// One PFEM increment (SPEC §2, Cuadro 1.1): remesh -> interpolate state to Gauss points ->
+// Newton-Raphson on the displacement increment (quasi-static, Newmark or Bossak) -> smooth the
+// Gauss-point increments to the particles -> move the particles.
+#pragma once
+#include "pfem/common/types.hpp"
+#include "pfem/geometry/alpha_shape_mesh.hpp"
+#include "pfem/io/case.hpp"
+#include "pfem/model/model.hpp"
+#include "pfem/solver/sparse_system.hpp"
+#include "pfem/transfer/state_transfer.hpp"
+
+#include <string>
+#include <vector>
+
+namespace pfem {
+
+struct PhaseTimes {
+  double remesh = 0, assemble = 0, solve = 0, transfer = 0, output = 0;
+};
+
+struct StepReport {
+  bool converged = false;
+  int iterations = 0;
+  double residual = 0;        // final relative residual norm
+  double displacement = 0;    // final relative correction norm
+  bool remeshed = false;
+  std::string message;        // why it failed
+  const char* backend = "";
+};
+
+struct Energies {
+  double kinetic = 0, strain = 0, gravity_potential = 0, external_work = 0;
+  double mass = 0;            // sum of particle masses (constant by construction)
+  double mesh_mass = 0;       // integral of the density field over the current mesh
+};
+
+class Simulation {
+ public:
+  Simulation(const CaseConfig& config, Model model);
+
+  // Advance by dt. On failure (Newton did not converge) nothing is changed, so the caller can
+  // retry with a smaller dt.
+  StepReport advance(double dt);
+
+  double time() const { return time_; }
+  std::size_t increment() const { return increment_; }
+  const Model& model() const { return model_; }
+  Model& model() { return model_; }
+  const std::vector<Triangle>& triangles() const { return triangles_; }
+  const std::vector<int32_t>& triangle_body() const { return triangle_body_; }
+  const std::vector<StateVec>& gauss_state() const { return gauss_old_; }
+  Energies energies() const { return energies_; }
+  const PhaseTimes& times() const { return times_; }
+  PhaseTimes& times() { return times_; }
+  // Reaction force (sum over its particles of the constrained components) of each Dirichlet
+  // condition at the last converged increment.
+  const std::vector<Vec2>& reactions() const { return reactions_; }
+  std::size_t free_particle_count() const;
+  // Force a remesh at the start of the next increment.
+  void request_remesh() { mesh_current_ = false; }
+
+ private:
+  const CaseConfig& config_;
+  Model model_;
+  double time_ = 0;
+  std::size_t increment_ = 0;
+  double last_dt_ = 0;
+  PhaseTimes times_;
+  Energies energies_;
+
+  // Current mesh (all bodies) and Gauss-point state.
+  std::vector<Triangle> triangles_;
+  std::vector<int32_t> triangle_body_;
+  std::vector<StateVec> gauss_old_;   // state at t_n at each Gauss point
+  std::vector<StateVec> gauss_new_;   // trial state at t_{n+1}
+  bool mesh_current_ = false;         // mesh built on the current particle positions
+  bool mesh_ever_built_ = false;
+
+  // Per-increment data.
+  std::vector<Vec2> previous_increment_;
+  std::vector<Vec2> reactions_;
+  std::vector<Vec2> last_external_;   // external nodal forces of the last increment (work)
+
+  void remesh();
+  void set_initial_masses();
+  void compute_energies();
+};
+
+}  // namespace pfem

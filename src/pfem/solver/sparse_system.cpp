@@ -1,0 +1,146 @@
+#include "pfem/solver/sparse_system.hpp"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/UmfPackSupport>
+
+#include <algorithm>
+
+namespace pfem {
+
+void SparsePattern::build(const DofMap& dofs, std::size_t n_particles,
+                          const std::vector<Triangle>& elements) {
+  n_eq_ = dofs.n_free;
+  // Node adjacency (including the node itself) by counting sort, then sort + unique per node.
+  std::vector<int> start(n_particles + 1, 0);
+  for (const Triangle& t : elements)
+    for (int a = 0; a < 3; ++a) start[t[a] + 1] += 3;
+  for (std::size_t i = 0; i < n_particles; ++i) start[i + 1] += start[i];
+  std::vector<int32_t> adj(start.back());
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (const Triangle& t : elements)
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) adj[fill[t[a]]++] = t[b];
+  std::vector<int> degree(n_particles, 0);
+  for (std::size_t i = 0; i < n_particles; ++i) {
+    auto first = adj.begin() + start[i], last = adj.begin() + start[i + 1];
+    std::sort(first, last);
+    degree[i] = static_cast<int>(std::unique(first, last) - first);
+  }
+  // Columns in equation order. Equations increase with particle index and component, so rows
+  // listed by sorted neighbour then component come out sorted.
+  colptr_.assign(n_eq_ + 1, 0);
+  for (std::size_t j = 0; j < n_particles; ++j)
+    for (int cj = 0; cj < 2; ++cj) {
+      const int32_t col = dofs.of(static_cast<int32_t>(j), cj);
+      if (col < 0) continue;
+      int count = 0;
+      for (int k = 0; k < degree[j]; ++k)
+        for (int ck = 0; ck < 2; ++ck) count += dofs.of(adj[start[j] + k], ck) >= 0;
+      colptr_[col + 1] = count;
+    }
+  for (int32_t c = 0; c < n_eq_; ++c) colptr_[c + 1] += colptr_[c];
+  rows_.resize(colptr_.back());
+  for (std::size_t j = 0; j < n_particles; ++j)
+    for (int cj = 0; cj < 2; ++cj) {
+      const int32_t col = dofs.of(static_cast<int32_t>(j), cj);
+      if (col < 0) continue;
+      int pos = colptr_[col];
+      for (int k = 0; k < degree[j]; ++k)
+        for (int ck = 0; ck < 2; ++ck) {
+          const int32_t row = dofs.of(adj[start[j] + k], ck);
+          if (row >= 0) rows_[pos++] = row;
+        }
+    }
+  scatter_.resize(elements.size());
+#pragma omp parallel for schedule(static)
+  for (std::size_t e = 0; e < elements.size(); ++e) {
+    const Triangle& t = elements[e];
+    for (int b = 0; b < 6; ++b) {
+      const int32_t col = dofs.of(t[b / 2], b % 2);
+      for (int a = 0; a < 6; ++a) {
+        const int32_t row = dofs.of(t[a / 2], a % 2);
+        int32_t pos = -1;
+        if (col >= 0 && row >= 0) {
+          auto first = rows_.begin() + colptr_[col], last = rows_.begin() + colptr_[col + 1];
+          pos = static_cast<int32_t>(std::lower_bound(first, last, row) - rows_.begin());
+        }
+        scatter_[e][6 * b + a] = pos;  // column-major 6x6, matching Eigen's storage of Mat6
+      }
+    }
+  }
+}
+
+SparseMatrix SparsePattern::make_matrix() const {
+  SparseMatrix A(n_eq_, n_eq_);
+  A.resizeNonZeros(static_cast<Eigen::Index>(rows_.size()));
+  std::copy(colptr_.begin(), colptr_.end(), A.outerIndexPtr());
+  std::copy(rows_.begin(), rows_.end(), A.innerIndexPtr());
+  std::fill(A.valuePtr(), A.valuePtr() + rows_.size(), 0.0);
+  return A;
+}
+
+void scatter_add(double* values, const std::array<int32_t, 36>& positions, const Mat6& Ke) {
+  const double* k = Ke.data();  // column-major
+  for (int i = 0; i < 36; ++i) {
+    const int32_t p = positions[i];
+    if (p < 0) continue;
+#pragma omp atomic
+    values[p] += k[i];
+  }
+}
+
+struct LinearSolver::Impl {
+  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> cholmod;
+  Eigen::UmfPackLU<SparseMatrix> umfpack;
+  bool cholmod_analyzed = false, umfpack_analyzed = false;
+};
+
+LinearSolver::LinearSolver() : impl_(std::make_unique<Impl>()) {}
+LinearSolver::~LinearSolver() = default;
+
+bool LinearSolver::factorize_and_solve(const SparseMatrix& A, bool symmetric, const VectorX& b,
+                                       VectorX& x, bool new_pattern) {
+  message_.clear();
+  if (A.rows() == 0) {
+    x.resize(0);
+    return true;
+  }
+  if (new_pattern) impl_->cholmod_analyzed = impl_->umfpack_analyzed = false;
+  const bool try_cholmod = policy_ == "cholmod" || (policy_ == "auto" && symmetric);
+  if (try_cholmod) {
+    if (!impl_->cholmod_analyzed) {
+      impl_->cholmod.analyzePattern(A);
+      impl_->cholmod_analyzed = true;
+    }
+    impl_->cholmod.factorize(A);
+    if (impl_->cholmod.info() == Eigen::Success) {
+      x = impl_->cholmod.solve(b);
+      if (impl_->cholmod.info() == Eigen::Success && x.allFinite()) {
+        last_backend_ = "cholmod";
+        return true;
+      }
+    }
+    if (policy_ == "cholmod") {
+      message_ = "CHOLMOD: matrix not positive definite (is every body constrained?)";
+      return false;
+    }
+  }
+  if (!impl_->umfpack_analyzed) {
+    impl_->umfpack.analyzePattern(A);
+    impl_->umfpack_analyzed = true;
+  }
+  impl_->umfpack.factorize(A);
+  if (impl_->umfpack.info() != Eigen::Success) {
+    message_ = "UMFPACK: singular matrix (a body or particle is not constrained)";
+    return false;
+  }
+  x = impl_->umfpack.solve(b);
+  last_backend_ = "umfpack";
+  if (!x.allFinite()) {
+    message_ = "UMFPACK: non-finite solution (singular matrix)";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace pfem

@@ -1,0 +1,27 @@
+// Information transfer between meshes (SPEC §4, monograph §2.4): the particles carry the state;
+// Gauss points get it by interpolation and give back only the increment of each step.
+#pragma once
+#include "pfem/common/types.hpp"
+
+#include <vector>
+
+namespace pfem {
+
+enum class SmoothingMode { Incremental, Total };
+
+// Nodes -> Gauss points of the new mesh with the new shape functions (eqs. 2.44-2.46);
+// one Gauss point at the centroid, N_a = 1/3.
+void interpolate_to_gauss_points(const std::vector<Triangle>& triangles,
+                                 const std::vector<StateVec>& nodal,
+                                 std::vector<StateVec>& gauss);
+
+// Gauss points -> nodes with the lumped (row-sum) projection T_ii = sum_e w_e / 3 (eq. 2.36 in
+// its lumped reading, so a constant field is reproduced exactly):
+//  Incremental (default, eqs. 2.31-2.43): nodal += T^-1 sum_e (w_e/3) (gauss_new - gauss_old)_e
+//  Total (only for the comparison test):   nodal  = T^-1 sum_e (w_e/3) gauss_new_e
+// Nodes touched by no triangle keep their value. `weights` are the element volumes.
+void smooth_to_nodes(const std::vector<Triangle>& triangles, const std::vector<double>& weights,
+                     const std::vector<StateVec>& gauss_new, const std::vector<StateVec>& gauss_old,
+                     SmoothingMode mode, std::vector<StateVec>& nodal);
+
+}  // namespace pfem
