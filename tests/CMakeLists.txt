@@ -12,6 +12,7 @@ endfunction()
 # validation.NAME with label "validation"; it writes its numbers under build/validation/NAME/.
 function(pfem_validation_test name)
   add_executable(validation_${name} ${ARGN})
+  target_include_directories(validation_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/validation)
   target_link_libraries(validation_${name} PRIVATE pfem GTest::gtest_main)
   target_compile_definitions(validation_${name} PRIVATE
     PFEM_VALIDATION_OUT="${CMAKE_BINARY_DIR}/validation/${name}"

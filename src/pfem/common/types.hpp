@@ -35,6 +35,10 @@ inline Voigt stress_of(const StateVec& s) { return s.segment<4>(kStressOffset); 
 // Triangle = three particle indices, counter-clockwise.
 using Triangle = std::array<int32_t, 3>;
 
+// Loops over fewer items than this run serially: thread start-up and spinning cost more than
+// the work, especially when the cores are shared with other processes.
+constexpr std::size_t kParallelMinItems = 20000;
+
 // Input error: a problem with the user's case file or command line (exit code 2).
 struct InputError : std::runtime_error {
   explicit InputError(const std::string& what) : std::runtime_error(what) {}

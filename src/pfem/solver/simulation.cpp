@@ -66,6 +66,7 @@ Simulation::Simulation(const CaseConfig& config, Model model)
   reactions_.assign(model_.dirichlet.size(), Vec2::Zero());
   remesh();
   set_initial_masses();
+  set_initial_acceleration();
   compute_energies();
 }
 
@@ -152,6 +153,64 @@ void Simulation::set_initial_masses() {
   }
 }
 
+std::vector<Vec2> Simulation::external_forces(double t) const {
+  const Particles& P = model_.particles;
+  const std::size_t n = P.size();
+  const AnalysisType type = model_.analysis;
+  const double t_new = t;
+  // Gravity (lumped) and surface loads.
+  std::vector<Vec2> fext(n, Vec2::Zero());
+  for (std::size_t i = 0; i < n; ++i) fext[i] = P.mass[i] * model_.gravity;
+  for (const SurfaceLoad& load : model_.loads) {
+    const double f = load.factor(t_new);
+    if (load.type == "point_force") {
+      const Vec2 F(load.value[0], load.value[1]);
+      for (int32_t i : load.particles) fext[i] += f * F / double(load.particles.size());
+      continue;
+    }
+    for (const Body& body : model_.bodies)
+      for (const auto& e : body.boundary_edges) {
+        const int32_t ia = e[0], ib = e[1];
+        if (!load.selected[ia] || !load.selected[ib]) continue;
+        const Vec2 xa = P.x[ia], xb = P.x[ib];
+        const Vec2 d = xb - xa;
+        const double L = d.norm();
+        const Vec2 normal = Vec2(d.y(), -d.x()) / L;  // outward (body on the left)
+        const Vec2 traction = load.type == "pressure" ? Vec2(-f * load.value[0] * normal)
+                                                      : Vec2(f * Vec2(load.value[0], load.value[1]));
+        if (type == AnalysisType::Axisymmetric) {
+          // Consistent linear-edge integral of N_a * 2 pi r.
+          fext[ia] += traction * 2 * M_PI * L * (2 * xa.x() + xb.x()) / 6.0;
+          fext[ib] += traction * 2 * M_PI * L * (xa.x() + 2 * xb.x()) / 6.0;
+        } else {
+          fext[ia] += traction * L * model_.thickness / 2.0;
+          fext[ib] += traction * L * model_.thickness / 2.0;
+        }
+      }
+  }
+  return fext;
+}
+
+void Simulation::set_initial_acceleration() {
+  if (!TimeScheme::from(config_.time).dynamic) return;
+  Particles& P = model_.particles;
+  std::vector<Vec2> f = external_forces(0.0);
+  for (std::size_t e = 0; e < triangles_.size(); ++e) {
+    const Triangle& t = triangles_[e];
+    const TriangleGeometry g = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]},
+                                                 model_.analysis, model_.thickness);
+    const Vec6 fe = internal_force(g, small_strain_operator(g, model_.analysis),
+                                   stress_of(gauss_old_[e]));
+    for (int a = 0; a < 3; ++a) f[t[a]] -= fe.segment<2>(2 * a);
+  }
+  std::vector<uint8_t> prescribed(P.size(), 0);
+  for (const DirichletCondition& d : model_.dirichlet)
+    for (int32_t i : d.particles) prescribed[i] = 1;
+  for (std::size_t i = 0; i < P.size(); ++i)
+    P.a[i] = prescribed[i] || P.mass[i] <= 0 ? Vec2::Zero() : Vec2(f[i] / P.mass[i]);
+  last_external_ = external_forces(0.0);
+}
+
 StepReport Simulation::advance(double dt) {
   StepReport report;
   Particles& P = model_.particles;
@@ -229,42 +288,14 @@ StepReport Simulation::advance(double dt) {
 
   // Reference-configuration geometry of the increment (fixed during Newton).
   std::vector<TriangleGeometry> geom(ne);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (ne > kParallelMinItems)
   for (std::size_t e = 0; e < ne; ++e) {
     const Triangle& t = triangles_[e];
     geom[e] = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, type, model_.thickness);
   }
 
-  // External forces at t_{n+1} on the t_n geometry: gravity (lumped) and surface loads.
-  std::vector<Vec2> fext(n, Vec2::Zero());
-  for (std::size_t i = 0; i < n; ++i) fext[i] = P.mass[i] * model_.gravity;
-  for (const SurfaceLoad& load : model_.loads) {
-    const double f = load.factor(t_new);
-    if (load.type == "point_force") {
-      const Vec2 F(load.value[0], load.value[1]);
-      for (int32_t i : load.particles) fext[i] += f * F / double(load.particles.size());
-      continue;
-    }
-    for (const Body& body : model_.bodies)
-      for (const auto& e : body.boundary_edges) {
-        const int32_t ia = e[0], ib = e[1];
-        if (!load.selected[ia] || !load.selected[ib]) continue;
-        const Vec2 xa = P.x[ia], xb = P.x[ib];
-        const Vec2 d = xb - xa;
-        const double L = d.norm();
-        const Vec2 normal = Vec2(d.y(), -d.x()) / L;  // outward (body on the left)
-        const Vec2 traction = load.type == "pressure" ? Vec2(-f * load.value[0] * normal)
-                                                      : Vec2(f * Vec2(load.value[0], load.value[1]));
-        if (type == AnalysisType::Axisymmetric) {
-          // Consistent linear-edge integral of N_a * 2 pi r.
-          fext[ia] += traction * 2 * M_PI * L * (2 * xa.x() + xb.x()) / 6.0;
-          fext[ib] += traction * 2 * M_PI * L * (xa.x() + 2 * xb.x()) / 6.0;
-        } else {
-          fext[ia] += traction * L * model_.thickness / 2.0;
-          fext[ib] += traction * L * model_.thickness / 2.0;
-        }
-      }
-  }
+  // External forces at t_{n+1} on the t_n geometry.
+  const std::vector<Vec2> fext = external_forces(t_new);
   times_.assemble += seconds_since(t_asm);
 
   // Newton-Raphson on du.
@@ -294,7 +325,7 @@ StepReport Simulation::advance(double dt) {
       }
     }
     bool element_failure = false;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (ne > kParallelMinItems)
     for (std::size_t e = 0; e < ne; ++e) {
       const Triangle& t = triangles_[e];
       const TriangleGeometry& g = geom[e];

@@ -82,6 +82,10 @@ class Simulation {
   std::vector<Vec2> last_external_;   // external nodal forces of the last increment (work)
 
   void remesh();
+  // Gravity, surface loads and point forces at time t on the current geometry.
+  std::vector<Vec2> external_forces(double t) const;
+  // a_0 = M^-1 (F_ext(0) - F_int(0)) so that dynamic runs start in balance (Cuadro 2.1 step 1).
+  void set_initial_acceleration();
   void set_initial_masses();
   void compute_energies();
 };

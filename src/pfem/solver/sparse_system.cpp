@@ -52,7 +52,7 @@ void SparsePattern::build(const DofMap& dofs, std::size_t n_particles,
         }
     }
   scatter_.resize(elements.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (elements.size() > kParallelMinItems)
   for (std::size_t e = 0; e < elements.size(); ++e) {
     const Triangle& t = elements[e];
     for (int b = 0; b < 6; ++b) {
@@ -93,6 +93,8 @@ struct LinearSolver::Impl {
   Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> cholmod;
   Eigen::UmfPackLU<SparseMatrix> umfpack;
   bool cholmod_analyzed = false, umfpack_analyzed = false;
+  // A failed Cholesky is expected (we fall back to LU): keep CHOLMOD from printing warnings.
+  Impl() { cholmod.cholmod().print = 0; }
 };
 
 LinearSolver::LinearSolver() : impl_(std::make_unique<Impl>()) {}
@@ -136,8 +138,13 @@ bool LinearSolver::factorize_and_solve(const SparseMatrix& A, bool symmetric, co
   }
   x = impl_->umfpack.solve(b);
   last_backend_ = "umfpack";
-  if (!x.allFinite()) {
-    message_ = "UMFPACK: non-finite solution (singular matrix)";
+  // ||A|| ||x|| / ||b|| bounds the condition number from below; near 1/eps the matrix is
+  // singular to working precision (an unconstrained rigid-body mode, typically).
+  const double a_max = Eigen::Map<const VectorX>(A.valuePtr(), A.nonZeros()).cwiseAbs().maxCoeff();
+  const double b_max = b.cwiseAbs().maxCoeff();
+  if (!x.allFinite() || (b_max > 0 && a_max * x.cwiseAbs().maxCoeff() > 1e14 * b_max)) {
+    message_ = "singular matrix (a body or a particle is not constrained: add supports or "
+               "contact, or use a dynamic scheme)";
     return false;
   }
   return true;

@@ -1,0 +1,73 @@
+// Unit tests of the increment loop: lumped masses, mass conservation through remeshing, and
+// clean failure reporting (no crash) for an unconstrained quasi-static body.
+#include "pfem/driver/run_driver.hpp"
+#include "pfem/io/case.hpp"
+#include "pfem/model/model.hpp"
+#include "pfem/solver/simulation.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+using namespace pfem;
+using nlohmann::json;
+
+namespace {
+
+json block_case(const std::string& analysis, const std::string& scheme) {
+  return json::parse(R"({
+    "title": "block",
+    "analysis": {"type": ")" + analysis + R"(", "thickness": 2.0},
+    "time": {"scheme": ")" + scheme + R"(", "dt": 0.001, "end_time": 0.005},
+    "materials": {"m": {"type": "linear_elastic", "E": 100.0, "nu": 0.3, "density": 2.0}},
+    "bodies": [{"name": "b", "material": "m",
+                "geometry": {"rectangle": [1.0, 0.0, 5.0, 3.0], "spacing": 0.5, "fill": "jittered"}}],
+    "output": {"progress": false}
+  })");
+}
+
+}  // namespace
+
+TEST(Simulation, LumpedMassesSumToBodyMass) {
+  for (const char* analysis : {"plane_strain", "axisymmetric"}) {
+    const CaseConfig cfg = parse_case(block_case(analysis, "newmark"));
+    Simulation sim(cfg, build_model(cfg));
+    const double rho = 2.0 * units::g_per_cm3;
+    // Rectangle [1,5] x [0,3]: area 12; axisymmetric volume 2 pi * integral r dA = 2 pi * 3 * 12.
+    const double expected = std::string(analysis) == "plane_strain" ? rho * 12.0 * 2.0
+                                                                     : rho * 2 * M_PI * 3.0 * 12.0;
+    EXPECT_NEAR(sim.energies().mass, expected, 1e-12 * expected) << analysis;
+    EXPECT_NEAR(sim.energies().mesh_mass, expected, 1e-12 * expected) << analysis;
+  }
+}
+
+TEST(Simulation, MassIsConservedThroughRemeshingOfAFallingSpinningBody) {
+  json j = block_case("plane_strain", "newmark");
+  j["gravity"] = {0.0, -9810.0};
+  j["initial_conditions"] = json::parse(
+      R"([{"select": {"body": "b"}, "angular_velocity": 20.0, "rotation_center": [3.0, 1.5]}])");
+  j["time"]["end_time"] = 0.02;
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  const double m0 = sim.energies().mass;
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE(sim.advance(0.001).converged) << k;
+  // Sum of particle masses: constant to round-off whatever the remeshing does (SPEC §2).
+  EXPECT_NEAR(sim.energies().mass, m0, 1e-14 * m0);
+  // The body fell: centre of mass follows free fall 0.5 g t^2 (no supports).
+  double yc = 0, yc0 = 0;
+  const Particles& P = sim.model().particles;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    yc += P.mass[i] * P.x[i].y();
+    yc0 += P.mass[i] * P.x0[i].y();
+  }
+  EXPECT_NEAR((yc - yc0) / m0, -0.5 * 9810.0 * 0.02 * 0.02, 1e-6 * 0.5 * 9810.0 * 0.0004 + 1e-9);
+}
+
+TEST(Simulation, UnconstrainedQuasiStaticBodyFailsCleanly) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["loads"] = json::parse(R"([{"type": "traction", "select": {"segment": [1,3,5,3]}, "value": [0, 1]}])");
+  j["time"]["max_cutbacks"] = 1;
+  const CaseConfig cfg = parse_case(j);
+  const RunResult r = run_simulation(cfg, RunOptions{"", false, true});
+  EXPECT_FALSE(r.completed);
+  EXPECT_NE(r.message.find("singular"), std::string::npos) << r.message;
+}

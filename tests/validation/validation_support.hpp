@@ -1,0 +1,66 @@
+// Shared helpers of the validation tests: build a case from inline JSON, write measured numbers
+// next to their references (build/validation/<case>/results.csv), and print them.
+#pragma once
+#include "pfem/driver/run_driver.hpp"
+#include "pfem/io/case.hpp"
+#include "pfem/solver/simulation.hpp"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace pfem::validation {
+
+inline std::filesystem::path output_dir() {
+  std::filesystem::path dir(PFEM_VALIDATION_OUT);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+inline CaseConfig case_from_json(const nlohmann::json& j) { return parse_case(j, "inline"); }
+
+// Records "quantity, measured, reference, tolerance, passed" rows and prints each one, so the
+// test log and results.csv quote every figure the validation report needs.
+class ResultTable {
+ public:
+  explicit ResultTable(const std::string& file = "results.csv")
+      : path_(output_dir() / file), out_(path_) {
+    out_ << "quantity,measured,reference,tolerance,passed\n";
+  }
+  // Records and returns |measured - reference| <= tolerance (absolute).
+  bool check_abs(const std::string& what, double measured, double reference, double tol) {
+    const bool ok = std::abs(measured - reference) <= tol;
+    row(what, measured, reference, tol, ok);
+    return ok;
+  }
+  // Records and returns |measured - reference| <= tol * |reference|.
+  bool check_rel(const std::string& what, double measured, double reference, double tol) {
+    const bool ok = std::abs(measured - reference) <= tol * std::abs(reference);
+    row(what, measured, reference, tol, ok, true);
+    return ok;
+  }
+  // Records a figure that has no single reference value (reported, e.g. a convergence rate).
+  void note(const std::string& what, double measured) {
+    out_ << fmt::format("{},{:.10g},,,\n", what, measured);
+    out_.flush();
+    fmt::print("[measured] {:<50} {:.6g}\n", what, measured);
+  }
+
+ private:
+  void row(const std::string& what, double m, double r, double tol, bool ok, bool rel = false) {
+    out_ << fmt::format("{},{:.10g},{:.10g},{}{:.3g},{}\n", what, m, r, rel ? "rel " : "", tol,
+                        ok ? "yes" : "NO");
+    out_.flush();
+    fmt::print("[{}] {:<50} measured {:.8g}  reference {:.8g}  tol {}{:.3g}\n", ok ? "ok" : "FAIL",
+               what, m, r, rel ? "rel " : "", tol);
+  }
+  std::filesystem::path path_;
+  std::ofstream out_;
+};
+
+}  // namespace pfem::validation
