@@ -1,1 +1,809 @@
-// placeholder: being written
+// Case-file parser: JSON -> CaseConfig, with defaults, range checks and path-qualified messages.
+//
+// Every JSON object is read through a `Node`, which knows its dotted path (e.g.
+// "bodies[1].geometry"), hands out typed values (required, or optional with a default), records
+// which keys were asked for, and mirrors every value it hands out (default or given) into the
+// `resolved` tree. `finish()` then rejects whatever key nobody asked for, suggesting the nearest
+// known key. Sections are plain functions over Nodes, in a fixed order so that cross references
+// (material names, body names, end_time) are known when they are needed.
+#include "pfem/io/case.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <climits>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+namespace pfem {
+
+std::vector<double> TimeTable::at(double time) const {
+  if (t.empty()) return {};
+  if (time <= t.front()) return values.front();
+  if (time >= t.back()) return values.back();
+  const size_t k = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), time) - t.begin());
+  // t[k-1] <= time < t[k]
+  const double w = (time - t[k - 1]) / (t[k] - t[k - 1]);
+  std::vector<double> out(values[k].size());
+  for (size_t c = 0; c < out.size(); ++c) out[c] = (1 - w) * values[k - 1][c] + w * values[k][c];
+  return out;
+}
+
+namespace {
+
+using json = nlohmann::json;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// ---------------------------------------------------------------- messages and small helpers
+
+std::string label(const std::string& path) { return path.empty() ? "(top level)" : path; }
+std::string join(const std::string& base, const std::string& key) {
+  return base.empty() ? key : base + "." + key;
+}
+std::string index(const std::string& base, size_t i) { return base + "[" + std::to_string(i) + "]"; }
+
+[[noreturn]] void fail(const std::string& path, const std::string& msg) {
+  throw InputError(label(path) + ": " + msg);
+}
+
+std::string num(double x) { return fmt::format("{}", x); }
+
+std::string list(const std::vector<std::string>& items) {
+  std::string s;
+  for (const auto& it : items) s += (s.empty() ? "" : ", ") + it;
+  return s;
+}
+
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
+                        std::tolower(static_cast<unsigned char>(b[j - 1]));
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (same ? 0 : 1)});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+// " (did you mean 'x'?)" for the closest candidate within edit distance 2, else "".
+template <class Container>
+std::string suggestion(const std::string& word, const Container& candidates) {
+  size_t best = 3;
+  std::string pick;
+  for (const std::string& c : candidates) {
+    const size_t d = edit_distance(word, c);
+    if (d < best && d < std::max(word.size(), c.size())) best = d, pick = c;
+  }
+  return pick.empty() ? "" : " (did you mean '" + pick + "'?)";
+}
+
+// ---------------------------------------------------------------- scalar conversions
+
+std::string got(const json& v) { return std::string("got ") + v.type_name(); }
+
+double as_number(const json& v, const std::string& path) {
+  if (!v.is_number()) fail(path, "expected a number, " + got(v));
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) fail(path, "expected a finite number, got " + v.dump());
+  return x;
+}
+
+long long as_integer(const json& v, const std::string& path) {
+  if (v.is_number_integer()) {
+    if (v.is_number_unsigned() && v.get<unsigned long long>() > (unsigned long long)LLONG_MAX)
+      fail(path, "integer too large: " + v.dump());
+    return v.get<long long>();
+  }
+  if (v.is_number_float()) {
+    const double x = v.get<double>();
+    if (std::isfinite(x) && x == std::floor(x) && std::fabs(x) < 9e15) return (long long)x;
+    fail(path, "expected an integer, got " + v.dump());
+  }
+  fail(path, "expected an integer, " + got(v));
+}
+
+std::string as_string(const json& v, const std::string& path) {
+  if (!v.is_string()) fail(path, "expected a string, " + got(v));
+  return v.get<std::string>();
+}
+
+bool as_bool(const json& v, const std::string& path) {
+  if (!v.is_boolean()) fail(path, "expected true or false, " + got(v));
+  return v.get<bool>();
+}
+
+// An array of exactly n numbers (`what` names the expected layout in the message).
+std::vector<double> as_numbers(const json& v, const std::string& path, size_t n,
+                               const std::string& what = "") {
+  const std::string expect =
+      "expected an array of " + std::to_string(n) + " number" + (n == 1 ? "" : "s") +
+      (what.empty() ? "" : " " + what);
+  if (!v.is_array()) fail(path, expect + ", " + got(v));
+  if (v.size() != n) fail(path, expect + ", got " + std::to_string(v.size()));
+  std::vector<double> out(n);
+  for (size_t i = 0; i < n; ++i) out[i] = as_number(v[i], index(path, i));
+  return out;
+}
+
+template <size_t N>
+std::array<double, N> as_fixed(const json& v, const std::string& path, const std::string& what) {
+  const auto x = as_numbers(v, path, N, what);
+  std::array<double, N> out{};
+  std::copy(x.begin(), x.end(), out.begin());
+  return out;
+}
+
+Vec2 as_point(const json& v, const std::string& path) {
+  const auto x = as_numbers(v, path, 2, "[x, y]");
+  return Vec2(x[0], x[1]);
+}
+
+std::vector<Vec2> as_polygon(const json& v, const std::string& path) {
+  if (!v.is_array()) fail(path, "expected an array of [x, y] points, " + got(v));
+  if (v.size() < 3) fail(path, "a polygon needs at least 3 points, got " + std::to_string(v.size()));
+  std::vector<Vec2> pts;
+  for (size_t i = 0; i < v.size(); ++i) pts.push_back(as_point(v[i], index(path, i)));
+  return pts;
+}
+
+// Rows [t, v1, ..., v_ncols] with strictly increasing t.
+TimeTable as_table(const json& v, const std::string& path, size_t ncols, const std::string& what) {
+  if (!v.is_array()) fail(path, "expected an array of [t, " + what + "] rows, " + got(v));
+  if (v.empty()) fail(path, "a table needs at least one row");
+  TimeTable table;
+  for (size_t k = 0; k < v.size(); ++k) {
+    const std::string rp = index(path, k);
+    if (!v[k].is_array()) fail(rp, "expected a row [t, " + what + "], " + got(v[k]));
+    if (v[k].size() != ncols + 1)
+      fail(rp, "expected " + std::to_string(ncols + 1) + " numbers [t, " + what + "], got " +
+                   std::to_string(v[k].size()));
+    const auto row = as_numbers(v[k], rp, ncols + 1);
+    if (!table.t.empty() && row[0] <= table.t.back())
+      fail(rp, "time must increase from row to row: t = " + num(row[0]) + " follows t = " +
+                   num(table.t.back()));
+    table.t.push_back(row[0]);
+    table.values.emplace_back(row.begin() + 1, row.end());
+  }
+  return table;
+}
+
+// ---------------------------------------------------------------- ranges
+
+struct Range {
+  double lo = -kInf, hi = kInf;
+  bool lo_open = false, hi_open = false;
+  std::string text;  // overrides the generated description
+  bool contains(double x) const {
+    return (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
+  }
+  std::string describe() const {
+    if (!text.empty()) return text;
+    if (hi == kInf) return (lo_open ? "> " : ">= ") + num(lo);
+    if (lo == -kInf) return (hi_open ? "< " : "<= ") + num(hi);
+    return std::string("in ") + (lo_open ? "(" : "[") + num(lo) + ", " + num(hi) +
+           (hi_open ? ")" : "]");
+  }
+};
+Range any() { return {}; }
+Range gt(double a) { return {a, kInf, true, false, ""}; }
+Range ge(double a) { return {a, kInf, false, false, ""}; }
+Range interval(double a, double b, bool lo_open, bool hi_open) { return {a, b, lo_open, hi_open, ""}; }
+
+void check_range(double x, const Range& r, const std::string& path, const json* raw) {
+  if (!r.contains(x)) fail(path, "must be " + r.describe() + ", got " + (raw ? raw->dump() : num(x)));
+}
+
+// ---------------------------------------------------------------- Node: one JSON object
+
+const json& empty_object() {
+  static const json e = json::object();
+  return e;
+}
+
+class Node {
+ public:
+  Node(const json& j, std::string path, json& out) : j_(&j), path_(std::move(path)), out_(&out) {
+    if (!j.is_object()) fail(path_, "expected an object, " + got(j));
+    if (!out_->is_object()) *out_ = json::object();
+  }
+
+  const std::string& path() const { return path_; }
+  std::string at(const std::string& key) const { return join(path_, key); }
+  json& out() { return *out_; }
+  void echo(const std::string& key, json v) { (*out_)[key] = std::move(v); }
+
+  // Registers `key` as allowed here; the value or nullptr.
+  const json* find(const std::string& key) {
+    known_.insert(key);
+    const auto it = j_->find(key);
+    return it == j_->end() ? nullptr : &*it;
+  }
+  bool has(const std::string& key) { return find(key) != nullptr; }
+  const json& need(const std::string& key) {
+    if (const json* v = find(key)) return *v;
+    std::string hint;
+    for (const auto& item : j_->items())
+      if (!known_.count(item.key()) && edit_distance(item.key(), key) <= 2)
+        hint = " (is '" + item.key() + "' a misspelling?)";
+    fail(at(key), "required value is missing" + hint);
+  }
+
+  // ---- numbers
+  double number(const std::string& key, const Range& r = any()) {
+    const json& v = need(key);
+    const double x = as_number(v, at(key));
+    check_range(x, r, at(key), &v);
+    echo(key, v);
+    return x;
+  }
+  double number_or(const std::string& key, double def, const Range& r = any()) {
+    return has(key) ? number(key, r) : (echo(key, def), def);
+  }
+  std::optional<double> opt_number(const std::string& key, const Range& r = any()) {
+    if (!has(key)) return std::nullopt;
+    return number(key, r);
+  }
+  long long integer_or(const std::string& key, long long def, long long lo,
+                       long long hi = INT_MAX) {
+    const json* v = find(key);
+    if (!v) return echo(key, def), def;
+    const long long x = as_integer(*v, at(key));
+    if (x < lo || x > hi) {
+      const bool open_top = hi >= INT_MAX && x >= lo;  // only "too large for an int" left
+      const std::string need = hi >= INT_MAX ? (open_top ? "<= " + std::to_string(hi)
+                                                         : ">= " + std::to_string(lo))
+                                             : "in [" + std::to_string(lo) + ", " +
+                                                   std::to_string(hi) + "]";
+      fail(at(key), "must be " + need + ", got " + v->dump());
+    }
+    echo(key, x);
+    return x;
+  }
+
+  // ---- booleans and strings
+  bool flag_or(const std::string& key, bool def) {
+    const json* v = find(key);
+    const bool b = v ? as_bool(*v, at(key)) : def;
+    echo(key, b);
+    return b;
+  }
+  std::string text(const std::string& key, bool allow_empty = false) {
+    std::string s = as_string(need(key), at(key));
+    if (s.empty() && !allow_empty) fail(at(key), "must not be empty");
+    echo(key, s);
+    return s;
+  }
+  std::string text_or(const std::string& key, const std::string& def, bool allow_empty = true) {
+    return has(key) ? text(key, allow_empty) : (echo(key, def), def);
+  }
+  std::optional<std::string> opt_text(const std::string& key) {
+    if (!has(key)) return std::nullopt;
+    return text(key);
+  }
+  std::string choice(const std::string& key, const std::vector<std::string>& options) {
+    (void)need(key);
+    return choice_or(key, "", options);
+  }
+  std::string choice_or(const std::string& key, const std::string& def,
+                        const std::vector<std::string>& options) {
+    const std::string s = text_or(key, def);
+    if (std::find(options.begin(), options.end(), s) == options.end())
+      fail(at(key), "must be one of " + list(options) + "; got '" + s + "'" + suggestion(s, options));
+    return s;
+  }
+
+  // ---- small arrays
+  Vec2 point(const std::string& key) {
+    (void)need(key);
+    return point_or(key, Vec2::Zero());
+  }
+  Vec2 point_or(const std::string& key, const Vec2& def) {
+    const json* v = find(key);
+    const Vec2 p = v ? as_point(*v, at(key)) : def;
+    echo(key, {p.x(), p.y()});
+    return p;
+  }
+  std::optional<Vec2> opt_point(const std::string& key) {
+    if (!has(key)) return std::nullopt;
+    return point_or(key, Vec2::Zero());
+  }
+  template <size_t N>
+  std::optional<std::array<double, N>> opt_fixed(const std::string& key, const std::string& what) {
+    const json* v = find(key);
+    if (!v) return std::nullopt;
+    const auto a = as_fixed<N>(*v, at(key), what);
+    echo(key, a);
+    return a;
+  }
+
+  // ---- nested objects and arrays of objects
+  Node child(const std::string& key) {  // optional: a missing section reads as {}
+    const json* v = find(key);
+    return Node(v ? *v : empty_object(), at(key), (*out_)[key]);
+  }
+  Node need_child(const std::string& key) { return Node(need(key), at(key), (*out_)[key]); }
+  std::vector<Node> items(const std::string& key, bool required) {
+    const json* v = required ? &need(key) : find(key);
+    json& out = (*out_)[key] = json::array();
+    if (!v) return {};
+    if (!v->is_array()) fail(at(key), "expected an array, " + got(*v));
+    if (required && v->empty()) fail(at(key), "needs at least one entry");
+    for (size_t i = 0; i < v->size(); ++i) out.push_back(json::object());  // no reallocation later
+    std::vector<Node> nodes;
+    for (size_t i = 0; i < v->size(); ++i) nodes.emplace_back((*v)[i], index(at(key), i), out[i]);
+    return nodes;
+  }
+
+  // Rejects keys that no getter asked for.
+  void finish() const {
+    for (const auto& item : j_->items())
+      if (!known_.count(item.key()))
+        fail(path_, "unknown key '" + item.key() + "'" + suggestion(item.key(), known_));
+  }
+  // The keys no getter asked for (parameters of models validated elsewhere); echoed as given.
+  json leftovers() {
+    json extra = json::object();
+    for (const auto& item : j_->items())
+      if (!known_.count(item.key())) extra[item.key()] = item.value(), echo(item.key(), item.value());
+    return extra;
+  }
+
+ private:
+  const json* j_;
+  std::string path_;
+  json* out_;
+  std::set<std::string> known_;
+};
+
+// ---------------------------------------------------------------- sections
+
+struct Context {
+  std::filesystem::path folder;          // of the case file, for relative msh paths
+  std::vector<std::string> body_names;
+};
+
+void parse_analysis(Node n, CaseConfig& c) {
+  const auto type = n.choice_or("type", "plane_strain", {"plane_strain", "axisymmetric"});
+  c.analysis = type == "axisymmetric" ? AnalysisType::Axisymmetric : AnalysisType::PlaneStrain;
+  c.thickness = n.number_or("thickness", 1.0, gt(0));
+  n.finish();
+}
+
+void parse_time(Node n, TimeConfig& t) {
+  t.scheme = n.choice_or("scheme", "quasi_static", {"quasi_static", "newmark", "bossak"});
+  t.dt = n.number("dt", gt(0));
+  t.end_time = n.number("end_time", gt(0));
+  if (t.end_time < t.dt)
+    fail(n.at("end_time"), "must be >= " + n.at("dt") + " (" + num(t.dt) + "), got " + num(t.end_time));
+
+  Node bossak = n.child("bossak");
+  Range alpha_range = interval(-1.0 / 3.0 - 1e-12, 0, false, false);
+  alpha_range.text = "in [-1/3, 0]";
+  t.bossak_alpha = bossak.number_or("alpha", -1.0 / 3.0, alpha_range);
+  bossak.finish();
+
+  // Bossak's consistent Newmark parameters unless given explicitly.
+  const double a = t.scheme == "bossak" ? t.bossak_alpha : 0.0;
+  Node newmark = n.child("newmark");
+  t.newmark_beta = newmark.number_or("beta", 0.25 * (1 - a) * (1 - a), interval(0, 0.5, true, false));
+  t.newmark_gamma = newmark.number_or("gamma", 0.5 - a, interval(0.5, 1, false, false));
+  newmark.finish();
+
+  t.predictor = n.choice_or("predictor", "zero", {"zero", "previous", "newmark"});
+  Node rayleigh = n.child("rayleigh");
+  t.rayleigh_mass = rayleigh.number_or("mass", 0, ge(0));
+  t.rayleigh_stiffness = rayleigh.number_or("stiffness", 0, ge(0));
+  rayleigh.finish();
+  t.max_cutbacks = static_cast<int>(n.integer_or("max_cutbacks", 6, 0, 60));
+  t.min_dt = n.number_or("min_dt", 0, ge(0));
+  if (t.min_dt > t.dt)
+    fail(n.at("min_dt"), "must be <= " + n.at("dt") + " (" + num(t.dt) + "), got " + num(t.min_dt));
+  n.finish();
+}
+
+void parse_newton(Node n, NewtonConfig& s) {
+  s.max_iterations = static_cast<int>(n.integer_or("max_iterations", 25, 1, 100000));
+  s.residual_tolerance = n.number_or("residual_tolerance", 1e-8, gt(0));
+  s.displacement_tolerance = n.number_or("displacement_tolerance", 1e-8, gt(0));
+  s.penetration_tolerance = n.number_or("penetration_tolerance", 1e-3, gt(0));
+  s.linear_solver = n.choice_or("linear_solver", "auto", {"auto", "cholmod", "umfpack"});
+  n.finish();
+}
+
+void parse_remeshing(Node n, RemeshConfig& r, std::vector<std::string>& warnings) {
+  r.alpha = n.number_or("alpha", 1.2, gt(0.5));
+  if (r.alpha <= 1.0)
+    warnings.push_back(n.at("alpha") + ": " + num(r.alpha) +
+                       " <= 1 removes elements even from an undistorted particle lattice; "
+                       "values of 1.2-1.4 are usual");
+  r.every = static_cast<int>(n.integer_or("every", 1, 0, INT_MAX));
+  r.smoothing = n.choice_or("smoothing", "incremental", {"incremental", "total"});
+  n.finish();
+}
+
+const std::vector<std::string> kMaterialTypes = {"linear_elastic"};
+
+void parse_materials(Node& root, CaseConfig& c) {
+  const json& mats = root.need("materials");
+  const std::string path = root.at("materials");
+  if (!mats.is_object()) fail(path, "expected an object of named materials, " + got(mats));
+  if (mats.empty()) fail(path, "define at least one material");
+  json& out = root.out()["materials"] = json::object();
+  for (const auto& item : mats.items()) {
+    if (item.key().empty()) fail(path, "material names must not be empty");
+    Node n(item.value(), join(path, item.key()), out[item.key()]);
+    MaterialConfig m;
+    m.name = item.key();
+    m.json_path = n.path();
+    m.type = n.text_or("type", "linear_elastic", false);
+    if (std::find(kMaterialTypes.begin(), kMaterialTypes.end(), m.type) == kMaterialTypes.end())
+      fail(n.at("type"), "unknown material type '" + m.type + "' (known: " + list(kMaterialTypes) +
+                             ")" + suggestion(m.type, kMaterialTypes));
+    m.E = n.number("E", gt(0));
+    m.nu = n.number("nu", interval(-1, 0.5, true, true));
+    m.density = n.number("density", gt(0)) * units::g_per_cm3;
+    if (m.type == "linear_elastic")
+      n.finish();
+    else
+      m.extra = n.leftovers();  // later models validate their own parameters
+    c.materials.push_back(std::move(m));
+  }
+}
+
+void parse_geometry(Node n, GeometryConfig& g, const Context& ctx) {
+  const bool poly = n.has("polygon"), rect = n.has("rectangle"), msh = n.has("msh");
+  if (int(poly) + int(rect) + int(msh) != 1)
+    fail(n.path(), "give exactly one of 'polygon', 'rectangle' or 'msh'");
+  if (poly) {
+    g.outline = as_polygon(n.need("polygon"), n.at("polygon"));
+    n.echo("polygon", n.need("polygon"));
+  }
+  if (rect) {
+    const auto r = *n.opt_fixed<4>("rectangle", "[xmin, ymin, xmax, ymax]");
+    if (!(r[0] < r[2]) || !(r[1] < r[3]))
+      fail(n.at("rectangle"), "needs xmin < xmax and ymin < ymax, got " + n.need("rectangle").dump());
+    g.outline = {Vec2(r[0], r[1]), Vec2(r[2], r[1]), Vec2(r[2], r[3]), Vec2(r[0], r[3])};
+  }
+  if (const json* holes = n.find("holes")) {
+    if (msh) fail(n.at("holes"), "holes cannot be combined with 'msh' (the mesh defines them)");
+    if (!holes->is_array()) fail(n.at("holes"), "expected an array of polygons, " + got(*holes));
+    for (size_t i = 0; i < holes->size(); ++i)
+      g.holes.push_back(as_polygon((*holes)[i], index(n.at("holes"), i)));
+    n.echo("holes", *holes);
+  } else if (!msh) {
+    n.echo("holes", json::array());
+  }
+  if (msh)
+    g.spacing = n.opt_number("spacing", gt(0)).value_or(0.0);
+  else
+    g.spacing = n.number("spacing", gt(0));
+  g.fill = n.choice_or("fill", "regular", {"regular", "triangular", "jittered"});
+  g.jitter = n.number_or("jitter", 0.2, interval(0, 0.5, false, true));
+  g.seed = static_cast<unsigned>(n.integer_or("seed", 1, 0, UINT_MAX));
+  g.boundary_nodes = n.flag_or("boundary_nodes", true);
+  if (msh) {
+    std::filesystem::path p = n.text("msh");
+    if (p.is_relative() && !ctx.folder.empty()) p = ctx.folder / p;
+    p = p.lexically_normal();
+    g.msh_file = p.string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(p, ec)) fail(n.at("msh"), "file not found: '" + g.msh_file + "'");
+    n.echo("msh", g.msh_file);
+  }
+  n.finish();
+}
+
+void parse_bodies(Node& root, CaseConfig& c, Context& ctx) {
+  std::vector<std::string> material_names;
+  for (const auto& m : c.materials) material_names.push_back(m.name);
+  for (Node& n : root.items("bodies", true)) {
+    BodyConfig b;
+    b.json_path = n.path();
+    b.name = n.text("name");
+    const auto dup = std::find(ctx.body_names.begin(), ctx.body_names.end(), b.name);
+    if (dup != ctx.body_names.end())
+      fail(n.at("name"), "duplicate body name '" + b.name + "' (also bodies[" +
+                             std::to_string(dup - ctx.body_names.begin()) + "])");
+    b.material = n.text("material");
+    const auto m = std::find(material_names.begin(), material_names.end(), b.material);
+    if (m == material_names.end())
+      fail(n.at("material"), "no material named '" + b.material + "' (defined: " +
+                                 list(material_names) + ")" + suggestion(b.material, material_names));
+    b.material_index = static_cast<int>(m - material_names.begin());
+    parse_geometry(n.need_child("geometry"), b.geometry, ctx);
+    b.initial_velocity = n.point_or("initial_velocity", Vec2::Zero());
+    n.finish();
+    ctx.body_names.push_back(b.name);
+    c.bodies.push_back(std::move(b));
+  }
+}
+
+Selection parse_selection(Node& parent, const std::string& key, const Context& ctx) {
+  Node n = parent.need_child(key);
+  Selection s;
+  s.json_path = n.path();
+  s.body = n.opt_text("body");
+  if (s.body && std::find(ctx.body_names.begin(), ctx.body_names.end(), *s.body) == ctx.body_names.end())
+    fail(n.at("body"), "no body named '" + *s.body + "' (defined: " + list(ctx.body_names) + ")" +
+                           suggestion(*s.body, ctx.body_names));
+  s.box = n.opt_fixed<4>("box", "[xmin, ymin, xmax, ymax]");
+  if (s.box && ((*s.box)[0] > (*s.box)[2] || (*s.box)[1] > (*s.box)[3]))
+    fail(n.at("box"), "needs xmin <= xmax and ymin <= ymax");
+  s.segment = n.opt_fixed<4>("segment", "[x0, y0, x1, y1]");
+  if (s.segment && (*s.segment)[0] == (*s.segment)[2] && (*s.segment)[1] == (*s.segment)[3])
+    fail(n.at("segment"), "has zero length (use 'nearest' or a small 'circle' for a point)");
+  s.circle = n.opt_fixed<3>("circle", "[cx, cy, r]");
+  if (s.circle && !((*s.circle)[2] > 0))
+    fail(n.at("circle"), "radius must be > 0, got " + num((*s.circle)[2]));
+  s.nearest = n.opt_fixed<2>("nearest", "[x, y]");
+  if (auto tol = n.opt_number("tolerance", ge(0))) s.tolerance = *tol;
+  n.finish();
+  if (!s.body && !s.box && !s.segment && !s.circle && !s.nearest)
+    fail(n.path(), "select nothing: give at least one of body, box, segment, circle, nearest");
+  if (s.nearest && (s.box || s.segment || s.circle))
+    fail(n.path(), "'nearest' cannot be combined with box, segment or circle");
+  return s;
+}
+
+// "value": a number (one prescribed component) or an array with one entry per component.
+std::vector<double> component_values(const json& v, const std::string& path, size_t ncomp) {
+  if (v.is_number()) {
+    if (ncomp != 1)
+      fail(path, "expected " + std::to_string(ncomp) +
+                     " values (one per prescribed component), got a single number");
+    return {as_number(v, path)};
+  }
+  if (v.is_array() && v.size() != ncomp)
+    fail(path, "expected " + std::to_string(ncomp) + " value" + (ncomp == 1 ? "" : "s") +
+                   " (one per prescribed component), got " + std::to_string(v.size()));
+  return as_numbers(v, path, ncomp);
+}
+
+void parse_rotation(Node n, BoundaryConditionConfig& bc, const TimeConfig& time) {
+  bc.rotation_center = n.point("center");
+  const bool angle = n.has("angle"), table = n.has("table");
+  if (angle == table) fail(n.path(), "give exactly one of 'angle' (final, rad) or 'table'");
+  if (angle) {
+    const double a = n.number("angle");
+    bc.table.t = {0.0, time.end_time};
+    bc.table.values = {{0.0}, {a}};
+  } else {
+    bc.table = as_table(n.need("table"), n.at("table"), 1, "angle");
+    n.echo("table", n.need("table"));
+  }
+  n.finish();
+}
+
+void parse_boundary_conditions(Node& root, CaseConfig& c, const Context& ctx) {
+  for (Node& n : root.items("boundary_conditions", false)) {
+    BoundaryConditionConfig bc;
+    bc.json_path = n.path();
+    bc.select = parse_selection(n, "select", ctx);
+    bc.type = n.choice_or("type", "fixed", {"fixed", "displacement", "velocity"});
+    if (const json* comps = n.find("components")) {
+      const std::string p = n.at("components");
+      if (!comps->is_array() || comps->empty() || comps->size() > 2)
+        fail(p, "expected [\"x\"], [\"y\"] or [\"x\", \"y\"], got " + comps->dump());
+      bc.components = {false, false};
+      for (size_t i = 0; i < comps->size(); ++i) {
+        const std::string s = as_string((*comps)[i], index(p, i));
+        if (s != "x" && s != "y") fail(index(p, i), "must be \"x\" or \"y\", got '" + s + "'");
+        bool& flag = bc.components[s == "x" ? 0 : 1];
+        if (flag) fail(index(p, i), "component '" + s + "' given twice");
+        flag = true;
+      }
+    }
+    json comps_out = json::array();
+    if (bc.components[0]) comps_out.push_back("x");
+    if (bc.components[1]) comps_out.push_back("y");
+    n.echo("components", comps_out);
+    const size_t ncomp = size_t(bc.components[0]) + size_t(bc.components[1]);
+    const std::string cols = ncomp == 1 ? "value" : "vx, vy";
+
+    const bool has_value = n.has("value"), has_table = n.has("table"), has_rot = n.has("rotation");
+    if (has_rot) {
+      if (bc.type != "displacement") fail(n.at("rotation"), "only allowed with type 'displacement'");
+      if (ncomp != 2) fail(n.at("components"), "a rotation prescribes both components (x and y)");
+      if (has_value || has_table) fail(n.path(), "'rotation' cannot be combined with 'value' or 'table'");
+      parse_rotation(n.need_child("rotation"), bc, c.time);
+    } else if (bc.type == "fixed") {
+      if (has_value || has_table) fail(n.at(has_value ? "value" : "table"), "type 'fixed' takes no value");
+      bc.value.assign(ncomp, 0.0);
+    } else {
+      if (has_value == has_table)
+        fail(n.path(), "type '" + bc.type + "' needs exactly one of 'value' or 'table'");
+      if (has_value) {
+        bc.value = component_values(n.need("value"), n.at("value"), ncomp);
+        n.echo("value", n.need("value"));
+      } else {
+        bc.table = as_table(n.need("table"), n.at("table"), ncomp, cols);
+        n.echo("table", n.need("table"));
+      }
+    }
+    n.finish();
+    c.bcs.push_back(std::move(bc));
+  }
+}
+
+void parse_loads(Node& root, CaseConfig& c, const Context& ctx) {
+  for (Node& n : root.items("loads", false)) {
+    LoadConfig l;
+    l.json_path = n.path();
+    l.type = n.choice_or("type", "pressure", {"pressure", "traction", "point_force"});
+    l.select = parse_selection(n, "select", ctx);
+    const json& v = n.need("value");
+    if (l.type == "pressure")
+      l.value = {as_number(v, n.at("value"))};
+    else
+      l.value = as_numbers(v, n.at("value"), 2, "[x, y] for " + l.type);
+    n.echo("value", v);
+    if (const json* ramp = n.find("ramp")) {
+      l.table = as_table(*ramp, n.at("ramp"), 1, "factor");
+      n.echo("ramp", *ramp);
+    }
+    n.finish();
+    c.loads.push_back(std::move(l));
+  }
+}
+
+void parse_initial_conditions(Node& root, CaseConfig& c, const Context& ctx) {
+  for (Node& n : root.items("initial_conditions", false)) {
+    InitialConditionConfig ic;
+    ic.json_path = n.path();
+    ic.select = parse_selection(n, "select", ctx);
+    ic.velocity = n.opt_point("velocity");
+    ic.angular_velocity = n.opt_number("angular_velocity");
+    ic.rotation_center = n.opt_point("rotation_center");
+    if (auto s = n.opt_fixed<4>("stress", "[sxx, syy, szz, sxy]"))
+      ic.stress = Voigt((*s)[0], (*s)[1], (*s)[2], (*s)[3]);
+    if (auto rho = n.opt_number("density", gt(0))) ic.density = *rho * units::g_per_cm3;
+    n.finish();
+    if (ic.angular_velocity && !ic.rotation_center)
+      fail(n.at("rotation_center"), "required with 'angular_velocity'");
+    if (ic.rotation_center && !ic.angular_velocity)
+      fail(n.at("angular_velocity"), "required with 'rotation_center'");
+    if (!ic.velocity && !ic.angular_velocity && !ic.stress && !ic.density)
+      fail(n.path(), "sets nothing: give velocity, angular_velocity, stress or density");
+    c.initial_conditions.push_back(std::move(ic));
+  }
+}
+
+const std::vector<std::string> kProbeQuantities = {"ux",  "uy",  "vx",  "vy",        "x",
+                                                   "y",   "sxx", "syy", "szz",       "sxy",
+                                                   "von_mises", "pressure", "density"};
+
+void parse_output(Node n, OutputConfig& o, const Context& ctx) {
+  o.every = static_cast<int>(n.integer_or("every", 1, 1, INT_MAX));
+  o.vtu = n.flag_or("vtu", true);
+  const json* png = n.find("png");
+  if (png && png->is_object()) {
+    o.png = true;
+    Node p = n.child("png");
+    PngConfig& po = o.png_options;
+    po.field = p.text_or("field", po.field, false);
+    po.width = static_cast<int>(p.integer_or("width", po.width, 16, 20000));
+    po.height = static_cast<int>(p.integer_or("height", po.height, 16, 20000));
+    if (auto r = p.opt_fixed<2>("range", "[lo, hi]")) {
+      if (!((*r)[0] < (*r)[1])) fail(p.at("range"), "needs lo < hi, got " + p.need("range").dump());
+      po.range = r;
+    }
+    po.show_mesh = p.flag_or("show_mesh", po.show_mesh);
+    p.finish();
+  } else if (png && !png->is_boolean()) {
+    fail(n.at("png"), "expected true, false or an object of png options, " + got(*png));
+  } else {
+    o.png = n.flag_or("png", false);
+    if (o.png) {  // echo the options in effect
+      json& out = n.out()["png"] = json::object();
+      out["field"] = o.png_options.field;
+      out["width"] = o.png_options.width;
+      out["height"] = o.png_options.height;
+      out["show_mesh"] = o.png_options.show_mesh;
+    }
+  }
+  std::set<std::string> names;
+  for (Node& p : n.items("probes", false)) {
+    ProbeConfig pr;
+    pr.json_path = p.path();
+    pr.name = p.text("name");
+    if (!names.insert(pr.name).second) fail(p.at("name"), "duplicate probe name '" + pr.name + "'");
+    pr.quantity = p.choice("quantity", kProbeQuantities);
+    pr.select = parse_selection(p, "select", ctx);
+    p.finish();
+    o.probes.push_back(std::move(pr));
+  }
+  o.progress = n.flag_or("progress", true);
+  n.finish();
+}
+
+// Parses JSON text; rejects duplicate keys (nlohmann would silently keep the last one).
+json parse_json_text(const std::string& text, const std::string& file) {
+  struct Frame {
+    bool array = false;
+    size_t index = 0;
+    std::string key;
+    std::set<std::string> keys;
+  };
+  std::vector<Frame> stack;
+  std::string duplicate;
+  auto element_done = [&] {
+    if (!stack.empty() && stack.back().array) ++stack.back().index;
+  };
+  json::parser_callback_t cb = [&](int, json::parse_event_t ev, json& parsed) {
+    switch (ev) {
+      case json::parse_event_t::object_start: stack.emplace_back(); break;
+      case json::parse_event_t::array_start: stack.emplace_back().array = true; break;
+      case json::parse_event_t::key: {
+        const std::string k = parsed.get<std::string>();
+        if (!stack.back().keys.insert(k).second && duplicate.empty()) {
+          std::string path;
+          for (size_t i = 0; i + 1 < stack.size(); ++i)
+            path = stack[i].array ? index(path, stack[i].index) : join(path, stack[i].key);
+          duplicate = label(join(path, k)) + ": duplicate key '" + k + "'";
+        }
+        stack.back().key = k;
+        break;
+      }
+      case json::parse_event_t::value: element_done(); break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end: stack.pop_back(); element_done(); break;
+    }
+    return true;
+  };
+  json j;
+  try {
+    j = json::parse(text, cb, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    throw InputError(file + ": not valid JSON: " + e.what());
+  }
+  if (!duplicate.empty()) throw InputError(file + ": " + duplicate);
+  return j;
+}
+
+}  // namespace
+
+CaseConfig parse_case(const nlohmann::json& j, const std::string& source_path) {
+  CaseConfig c;
+  c.source_path = source_path;
+  Context ctx;
+  if (!source_path.empty()) ctx.folder = std::filesystem::path(source_path).parent_path();
+
+  json resolved = json::object();
+  Node root(j, "", resolved);
+  c.title = root.text_or("title", "");
+  root.choice_or("units", "mm-N-s-MPa", {"mm-N-s-MPa"});
+  parse_analysis(root.child("analysis"), c);
+  c.gravity = root.point_or("gravity", Vec2::Zero());
+  parse_time(root.need_child("time"), c.time);
+  parse_newton(root.child("newton"), c.newton);
+  parse_remeshing(root.child("remeshing"), c.remesh, c.warnings);
+  parse_materials(root, c);
+  parse_bodies(root, c, ctx);
+  parse_boundary_conditions(root, c, ctx);
+  parse_loads(root, c, ctx);
+  parse_initial_conditions(root, c, ctx);
+  parse_output(root.child("output"), c.output, ctx);
+  root.finish();
+  c.resolved = std::move(resolved);
+  return c;
+}
+
+CaseConfig load_case_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open case file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path + ": cannot read case file");
+  return parse_case(parse_json_text(text.str(), path), path);
+}
+
+}  // namespace pfem

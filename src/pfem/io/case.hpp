@@ -33,6 +33,7 @@ struct Selection {
 
 struct MaterialConfig {
   std::string name;
+  std::string json_path;         // "materials.NAME", for messages
   std::string type = "linear_elastic";
   double E = 0, nu = 0;          // MPa, -
   double density = 0;            // tonne/mm^3 (input g/cm^3)
@@ -53,6 +54,7 @@ struct GeometryConfig {
 
 struct BodyConfig {
   std::string name;
+  std::string json_path;                      // "bodies[i]", for messages (geometry: + ".geometry")
   std::string material;                       // key into CaseConfig::materials
   int material_index = -1;
   GeometryConfig geometry;
@@ -64,9 +66,11 @@ struct BoundaryConditionConfig {
   Selection select;
   std::string type = "fixed";                 // fixed | displacement | velocity
   std::array<bool, 2> components{true, true}; // which of x, y are prescribed
-  std::vector<double> value;                  // constant value per prescribed component
+  std::vector<double> value;                  // constant value per prescribed component ("fixed":
+                                              // zeros; empty when `table` or rotation is used)
   TimeTable table;                            // or a time table (one column per prescribed comp.)
   // For "displacement" with rotation: rigid rotation about `center` by angle(t) (rad, table col 0).
+  // A constant "angle" is stored as the ramp [[0, 0], [end_time, angle]].
   std::optional<Vec2> rotation_center;
 };
 
@@ -157,6 +161,7 @@ struct CaseConfig {
   std::vector<InitialConditionConfig> initial_conditions;
   OutputConfig output;
   nlohmann::json resolved;                    // the whole case with defaults filled in (echoed at start)
+  std::vector<std::string> warnings;          // accepted but suspicious settings (printed by the app)
 };
 
 // Parse and validate. Throws InputError whose message starts with the JSON path of the offending

@@ -1,1 +1,670 @@
-// placeholder: being written
+// Particle generation inside a polygon with holes, and the gmsh ASCII node reader.
+#include "pfem/model/particle_generation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <unordered_map>
+
+namespace pfem {
+
+namespace {
+
+// ------------------------------------------------------------------------------------------------
+// Small geometric helpers
+// ------------------------------------------------------------------------------------------------
+
+double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+double point_segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  double t = len2 > 0 ? (p - a).dot(ab) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  return (p - (a + t * ab)).norm();
+}
+
+enum class Where { Outside, OnBoundary, Inside };
+
+struct Edge {
+  Vec2 a, b;
+  double ylo, yhi;
+};
+
+std::vector<Edge> edges_of(const std::vector<Vec2>& poly) {
+  std::vector<Edge> e;
+  const size_t n = poly.size();
+  e.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2& a = poly[i];
+    const Vec2& b = poly[(i + 1) % n];
+    e.push_back({a, b, std::min(a.y(), b.y()), std::max(a.y(), b.y())});
+  }
+  return e;
+}
+
+// Crossing-number classification with an explicit boundary band of width `tol`, so that lattice
+// points lying exactly on an edge are decided consistently (the bare crossing rule is not).
+template <class EdgeRange>
+Where classify(const Vec2& p, const EdgeRange& edges, double tol) {
+  bool inside = false;
+  for (const Edge* ep : edges) {
+    const Edge& e = *ep;
+    if (p.y() < e.ylo - tol || p.y() > e.yhi + tol) continue;
+    if (point_segment_distance(p, e.a, e.b) <= tol) return Where::OnBoundary;
+    if ((e.a.y() > p.y()) != (e.b.y() > p.y())) {
+      const double x = e.a.x() + (p.y() - e.a.y()) * (e.b.x() - e.a.x()) / (e.b.y() - e.a.y());
+      if (x > p.x()) inside = !inside;
+    }
+  }
+  return inside ? Where::Inside : Where::Outside;
+}
+
+std::vector<const Edge*> all_edges(const std::vector<Edge>& e) {
+  std::vector<const Edge*> r;
+  r.reserve(e.size());
+  for (const Edge& x : e) r.push_back(&x);
+  return r;
+}
+
+// Outline plus holes; `inside` = in the outline (boundary included) and not strictly in a hole.
+// Queries are restricted to the edges overlapping a horizontal band, so that a lattice row only
+// looks at the few edges it can cross.
+struct Domain {
+  std::vector<std::vector<Edge>> loops;  // [0] = outline, then holes
+  double tol = 0;
+
+  struct Band {
+    std::vector<std::vector<const Edge*>> loops;
+  };
+
+  Band band(double ylo, double yhi) const {
+    Band b;
+    b.loops.resize(loops.size());
+    for (size_t k = 0; k < loops.size(); ++k)
+      for (const Edge& e : loops[k])
+        if (e.yhi >= ylo - tol && e.ylo <= yhi + tol) b.loops[k].push_back(&e);
+    return b;
+  }
+
+  bool inside(const Vec2& p, const Band& b) const {
+    if (classify(p, b.loops[0], tol) == Where::Outside) return false;
+    for (size_t k = 1; k < b.loops.size(); ++k)
+      if (classify(p, b.loops[k], tol) == Where::Inside) return false;
+    return true;
+  }
+};
+
+// Uniform hash grid for "is there a point within r <= cell of p" queries.
+class PointHash {
+ public:
+  explicit PointHash(double cell) : cell_(cell) {}
+
+  void insert(const Vec2& p) {
+    cells_[key(ix(p.x()), ix(p.y()))].push_back(pts_.size());
+    pts_.push_back(p);
+  }
+
+  // Distance to the nearest stored point within one cell of p (infinity if none).
+  double nearest(const Vec2& p) const {
+    double best = std::numeric_limits<double>::infinity();
+    const int64_t cx = ix(p.x()), cy = ix(p.y());
+    for (int64_t dx = -1; dx <= 1; ++dx)
+      for (int64_t dy = -1; dy <= 1; ++dy) {
+        auto it = cells_.find(key(cx + dx, cy + dy));
+        if (it == cells_.end()) continue;
+        for (size_t i : it->second) best = std::min(best, (pts_[i] - p).norm());
+      }
+    return best;
+  }
+
+ private:
+  int64_t ix(double v) const { return static_cast<int64_t>(std::floor(v / cell_)); }
+  static uint64_t key(int64_t x, int64_t y) {
+    return (static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull) ^ static_cast<uint64_t>(y);
+  }
+  double cell_;
+  std::vector<Vec2> pts_;
+  std::unordered_map<uint64_t, std::vector<size_t>> cells_;
+};
+
+// Drops an explicit closing vertex and repeated consecutive vertices; `orig` maps the cleaned
+// vertices back to the user's indices for error messages.
+std::vector<Vec2> clean_loop(const std::vector<Vec2>& in, double tol, std::vector<int>& orig) {
+  std::vector<Vec2> out;
+  orig.clear();
+  for (size_t i = 0; i < in.size(); ++i) {
+    if (!out.empty() && (in[i] - out.back()).norm() <= tol) continue;
+    out.push_back(in[i]);
+    orig.push_back(static_cast<int>(i));
+  }
+  while (out.size() > 1 && (out.back() - out.front()).norm() <= tol) {
+    out.pop_back();
+    orig.pop_back();
+  }
+  return out;
+}
+
+// Orientation of c relative to a->b with a tolerance scaled by the polygon size.
+int orient(const Vec2& a, const Vec2& b, const Vec2& c, double eps) {
+  const double o = cross(b - a, c - a);
+  return o > eps ? 1 : (o < -eps ? -1 : 0);
+}
+
+bool on_segment(const Vec2& p, const Vec2& a, const Vec2& b, double tol) {
+  return point_segment_distance(p, a, b) <= tol;
+}
+
+bool segments_touch(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, double eps,
+                    double tol) {
+  const int o1 = orient(a, b, c, eps), o2 = orient(a, b, d, eps);
+  const int o3 = orient(c, d, a, eps), o4 = orient(c, d, b, eps);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;
+  return on_segment(c, a, b, tol) || on_segment(d, a, b, tol) || on_segment(a, c, d, tol) ||
+         on_segment(b, c, d, tol);
+}
+
+// Returns the first pair (i, j) of intersecting edges (cleaned indices), or (-1, -1).
+std::pair<int, int> find_self_intersection(const std::vector<Vec2>& v, double scale) {
+  const int n = static_cast<int>(v.size());
+  const double tol = 1e-12 * scale, eps = 1e-12 * scale * scale;
+  for (int i = 0; i < n; ++i) {
+    const Vec2& a = v[i];
+    const Vec2& b = v[(i + 1) % n];
+    for (int j = i + 1; j < n; ++j) {
+      const Vec2& c = v[j];
+      const Vec2& d = v[(j + 1) % n];
+      const bool next = (j == i + 1), prev = (i == 0 && j == n - 1);
+      if (next || prev) {
+        // Neighbours share a vertex; they only conflict when they fold back onto each other.
+        const Vec2& shared = next ? b : a;
+        const Vec2 u = (next ? a : b) - shared;
+        const Vec2 w = (next ? d : c) - shared;
+        if (std::abs(cross(u, w)) <= eps && u.dot(w) > 0) return {i, j};
+        continue;
+      }
+      if (segments_touch(a, b, c, d, eps, tol)) return {i, j};
+    }
+  }
+  return {-1, -1};
+}
+
+std::string fmt_num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// Validated loop: cleaned vertices, checked for size, area and self-intersection.
+std::vector<Vec2> checked_loop(const std::vector<Vec2>& raw, const std::string& where,
+                               const char* what, double merge_tol) {
+  for (size_t i = 0; i < raw.size(); ++i)
+    if (!raw[i].allFinite())
+      throw InputError(where + ": vertex " + std::to_string(i) + " is not finite");
+  std::vector<int> orig;
+  std::vector<Vec2> v = clean_loop(raw, merge_tol, orig);
+  if (v.size() < 3)
+    throw InputError(where + ": " + what + " needs at least 3 distinct vertices, got " +
+                     std::to_string(v.size()));
+  Vec2 lo = v[0], hi = v[0];
+  for (const Vec2& p : v) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double scale = (hi - lo).norm();
+  const auto [i, j] = find_self_intersection(v, scale);
+  if (i >= 0)
+    throw InputError(where + ": " + what + " intersects itself (edges " +
+                     std::to_string(orig[i]) + " and " + std::to_string(orig[j]) + ")");
+  if (std::abs(polygon_signed_area(v)) <= 1e-12 * scale * scale)
+    throw InputError(where + ": " + what + " has zero area");
+  return v;
+}
+
+// ------------------------------------------------------------------------------------------------
+// gmsh reader helpers
+// ------------------------------------------------------------------------------------------------
+
+// Number of nodes of the gmsh element types (0 = unknown to this table).
+int gmsh_nodes_per_element(int type) {
+  switch (type) {
+    case 1: return 2;   case 2: return 3;   case 3: return 4;   case 4: return 4;
+    case 5: return 8;   case 6: return 6;   case 7: return 5;   case 8: return 3;
+    case 9: return 6;   case 10: return 9;  case 11: return 10; case 12: return 27;
+    case 13: return 18; case 14: return 14; case 15: return 1;  case 16: return 8;
+    case 17: return 20; case 18: return 15; case 19: return 13; case 20: return 9;
+    case 21: return 10; case 22: return 12; case 23: return 15; case 24: return 15;
+    case 25: return 21; case 26: return 4;  case 27: return 5;  case 28: return 6;
+    default: return 0;
+  }
+}
+
+// Surface elements: linear/quadratic triangles and quadrilaterals, plus higher-order triangles.
+bool gmsh_is_2d(int type) {
+  switch (type) {
+    case 2: case 3: case 9: case 10: case 16:
+    case 20: case 21: case 22: case 23: case 24: case 25:
+      return true;
+    default:
+      return false;
+  }
+}
+
+class MshReader {
+ public:
+  MshReader(const std::string& path, const std::string& json_path)
+      : path_(path), jp_(json_path), in_(path, std::ios::binary) {
+    if (!in_) throw InputError(jp_ + ": cannot open gmsh file '" + path_ + "'");
+  }
+
+  [[noreturn]] void fail(const std::string& msg) const {
+    throw InputError(jp_ + ": " + path_ + ":" + std::to_string(line_no_) + ": " + msg);
+  }
+
+  // Next line (CR stripped); false at end of file.
+  bool next(std::string& line) {
+    if (!std::getline(in_, line)) return false;
+    ++line_no_;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    return true;
+  }
+
+  // Next non-blank line, failing with `context` at end of file.
+  std::string need(const char* context) {
+    std::string line;
+    while (next(line))
+      if (line.find_first_not_of(" \t") != std::string::npos) return line;
+    ++line_no_;
+    fail(std::string("unexpected end of file in ") + context);
+  }
+
+  static std::vector<std::string> split(const std::string& line) {
+    std::vector<std::string> t;
+    std::istringstream s(line);
+    std::string w;
+    while (s >> w) t.push_back(w);
+    return t;
+  }
+
+  double to_double(const std::string& s, const char* what) const {
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end != '\0' || !std::isfinite(v))
+      fail(std::string("expected a number for ") + what + ", got '" + s + "'");
+    return v;
+  }
+
+  long long to_int(const std::string& s, const char* what) const {
+    char* end = nullptr;
+    const long long v = std::strtoll(s.c_str(), &end, 10);
+    if (end == s.c_str() || *end != '\0')
+      fail(std::string("expected an integer for ") + what + ", got '" + s + "'");
+    return v;
+  }
+
+  // A line of exactly `n` integers (n < 0: at least -n).
+  std::vector<long long> ints(const char* context, int n, const char* what) {
+    const auto t = split(need(context));
+    if ((n >= 0 && static_cast<int>(t.size()) != n) || (n < 0 && static_cast<int>(t.size()) < -n))
+      fail(std::string("expected ") + what + ", got " + std::to_string(t.size()) + " values");
+    std::vector<long long> v;
+    for (const auto& s : t) v.push_back(to_int(s, what));
+    return v;
+  }
+
+  void expect_end(const std::string& section) {
+    const std::string line = need(section.c_str());
+    if (split(line) != std::vector<std::string>{"$End" + section})
+      fail("expected $End" + section + ", got '" + line + "'");
+  }
+
+  void add_node(long long tag, const Vec2& x) {
+    if (!node_index_.emplace(tag, node_xy_.size()).second)
+      fail("node " + std::to_string(tag) + " defined twice");
+    node_xy_.push_back(x);
+  }
+
+  void use_node(long long tag) { used_.emplace(tag, line_no_); }
+
+  void read_format() {
+    const auto t = split(need("$MeshFormat"));
+    if (t.size() < 3) fail("expected 'version file-type data-size' in $MeshFormat");
+    const double version = to_double(t[0], "version");
+    const long long file_type = to_int(t[1], "file-type");
+    if (file_type != 0) fail("binary .msh not supported, save as ASCII");
+    if (version >= 2.0 && version < 3.0) {
+      v4_ = false;
+    } else if (version >= 4.1 && version < 5.0) {
+      v4_ = true;
+    } else {
+      fail("unsupported .msh format version " + t[0] + " (save as version 2.2 or 4.1)");
+    }
+    have_format_ = true;
+    expect_end("MeshFormat");
+  }
+
+  void read_nodes_v2() {
+    const auto h = ints("$Nodes", 1, "the node count");
+    if (h[0] < 0) fail("negative node count");
+    for (long long k = 0; k < h[0]; ++k) {
+      const auto t = split(need("$Nodes"));
+      if (t.size() != 4) fail("expected 'node-number x y z', got " + std::to_string(t.size()) + " values");
+      const long long tag = to_int(t[0], "the node number");
+      add_node(tag, Vec2(to_double(t[1], "x"), to_double(t[2], "y")));
+      to_double(t[3], "z");
+    }
+    expect_end("Nodes");
+  }
+
+  void read_nodes_v4() {
+    const auto h = ints("$Nodes", 4, "'numEntityBlocks numNodes minNodeTag maxNodeTag'");
+    if (h[0] < 0 || h[1] < 0) fail("negative count in $Nodes header");
+    long long total = 0;
+    for (long long b = 0; b < h[0]; ++b) {
+      const auto bh = ints("$Nodes", 4, "'entityDim entityTag parametric numNodesInBlock'");
+      const long long dim = bh[0], parametric = bh[2], count = bh[3];
+      if (dim < 0 || dim > 3 || count < 0 || (parametric != 0 && parametric != 1))
+        fail("invalid node block header");
+      std::vector<long long> tags;
+      tags.reserve(static_cast<size_t>(count));
+      for (long long k = 0; k < count; ++k) tags.push_back(ints("$Nodes", 1, "a node tag")[0]);
+      const size_t ncoord = 3 + (parametric ? static_cast<size_t>(dim) : 0);
+      for (long long k = 0; k < count; ++k) {
+        const auto t = split(need("$Nodes"));
+        if (t.size() != ncoord)
+          fail("expected " + std::to_string(ncoord) + " coordinates, got " + std::to_string(t.size()));
+        const Vec2 x(to_double(t[0], "x"), to_double(t[1], "y"));
+        for (size_t c = 2; c < t.size(); ++c) to_double(t[c], "a coordinate");
+        add_node(tags[static_cast<size_t>(k)], x);
+      }
+      total += count;
+    }
+    if (total != h[1])
+      fail("$Nodes header announces " + std::to_string(h[1]) + " nodes, blocks hold " +
+           std::to_string(total));
+    expect_end("Nodes");
+  }
+
+  void read_elements_v2() {
+    const auto h = ints("$Elements", 1, "the element count");
+    if (h[0] < 0) fail("negative element count");
+    for (long long k = 0; k < h[0]; ++k) {
+      const auto t = split(need("$Elements"));
+      if (t.size() < 4) fail("expected 'elm-number elm-type number-of-tags tags... nodes...'");
+      const int type = static_cast<int>(to_int(t[1], "the element type"));
+      const long long ntags = to_int(t[2], "the number of tags");
+      if (ntags < 0 || 3 + ntags >= static_cast<long long>(t.size()))
+        fail("element has no nodes after its " + std::to_string(ntags) + " tags");
+      const size_t first = static_cast<size_t>(3 + ntags);
+      const int expected = gmsh_nodes_per_element(type);
+      if (expected > 0 && t.size() - first != static_cast<size_t>(expected))
+        fail("element type " + std::to_string(type) + " needs " + std::to_string(expected) +
+             " nodes, got " + std::to_string(t.size() - first));
+      for (size_t c = 3; c < first; ++c) to_int(t[c], "a tag");
+      for (size_t c = first; c < t.size(); ++c) {
+        const long long n = to_int(t[c], "a node number");
+        if (gmsh_is_2d(type)) use_node(n);
+      }
+      if (gmsh_is_2d(type)) ++n2d_;
+    }
+    expect_end("Elements");
+  }
+
+  void read_elements_v4() {
+    const auto h = ints("$Elements", 4, "'numEntityBlocks numElements minElementTag maxElementTag'");
+    if (h[0] < 0 || h[1] < 0) fail("negative count in $Elements header");
+    long long total = 0;
+    for (long long b = 0; b < h[0]; ++b) {
+      const auto bh = ints("$Elements", 4, "'entityDim entityTag elementType numElementsInBlock'");
+      const int type = static_cast<int>(bh[2]);
+      const long long count = bh[3];
+      if (count < 0) fail("negative element count in block");
+      const int expected = gmsh_nodes_per_element(type);
+      for (long long k = 0; k < count; ++k) {
+        const auto t = split(need("$Elements"));
+        if (t.size() < 2) fail("expected 'elementTag nodeTag...'");
+        if (expected > 0 && t.size() - 1 != static_cast<size_t>(expected))
+          fail("element type " + std::to_string(type) + " needs " + std::to_string(expected) +
+               " nodes, got " + std::to_string(t.size() - 1));
+        to_int(t[0], "the element tag");
+        for (size_t c = 1; c < t.size(); ++c) {
+          const long long n = to_int(t[c], "a node tag");
+          if (gmsh_is_2d(type)) use_node(n);
+        }
+        if (gmsh_is_2d(type)) ++n2d_;
+      }
+      total += count;
+    }
+    if (total != h[1])
+      fail("$Elements header announces " + std::to_string(h[1]) + " elements, blocks hold " +
+           std::to_string(total));
+    expect_end("Elements");
+  }
+
+  void skip_section(const std::string& name) {
+    const std::string end = "$End" + name;
+    std::string line;
+    while (next(line))
+      if (split(line) == std::vector<std::string>{end}) return;
+    fail("section $" + name + " is not closed by " + end);
+  }
+
+  std::vector<Vec2> read() {
+    std::string line;
+    bool have_nodes = false, have_elements = false;
+    while (next(line)) {
+      const auto t = split(line);
+      if (t.empty()) continue;
+      if (t[0].size() < 2 || t[0][0] != '$' || t.size() != 1)
+        fail("expected a section header like $Nodes, got '" + line + "'");
+      const std::string name = t[0].substr(1);
+      if (name == "MeshFormat") {
+        read_format();
+        continue;
+      }
+      if (!have_format_) fail("missing $MeshFormat before $" + name);
+      if (name == "Nodes") {
+        if (have_nodes) fail("second $Nodes section");
+        v4_ ? read_nodes_v4() : read_nodes_v2();
+        have_nodes = true;
+      } else if (name == "Elements") {
+        if (have_elements) fail("second $Elements section");
+        v4_ ? read_elements_v4() : read_elements_v2();
+        have_elements = true;
+      } else {
+        skip_section(name);
+      }
+    }
+    if (!have_format_) fail("not a gmsh file (no $MeshFormat section)");
+    if (!have_nodes) fail("no $Nodes section");
+    if (n2d_ == 0) fail("no 2D elements (triangles or quadrilaterals)");
+    // Elements may name nodes that were never defined: report the first such element line.
+    std::vector<char> keep(node_xy_.size(), 0);
+    long long bad_tag = 0;
+    int bad_line = 0;
+    for (const auto& [tag, line_of_use] : used_) {
+      auto it = node_index_.find(tag);
+      if (it == node_index_.end()) {
+        if (bad_line == 0 || line_of_use < bad_line) {
+          bad_line = line_of_use;
+          bad_tag = tag;
+        }
+      } else {
+        keep[it->second] = 1;
+      }
+    }
+    if (bad_line != 0) {
+      line_no_ = bad_line;
+      fail("element uses undefined node " + std::to_string(bad_tag));
+    }
+    std::vector<Vec2> out;
+    for (size_t i = 0; i < node_xy_.size(); ++i)
+      if (keep[i]) out.push_back(node_xy_[i]);
+    return out;
+  }
+
+ private:
+  std::string path_, jp_;
+  std::ifstream in_;
+  int line_no_ = 0;
+  bool have_format_ = false, v4_ = false;
+  long long n2d_ = 0;
+  std::vector<Vec2> node_xy_;                        // file order
+  std::unordered_map<long long, size_t> node_index_; // tag -> position in node_xy_
+  std::unordered_map<long long, int> used_;          // node tag -> first line using it
+};
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+// Public functions
+// ------------------------------------------------------------------------------------------------
+
+double polygon_signed_area(const std::vector<Vec2>& poly) {
+  const size_t n = poly.size();
+  if (n < 3) return 0.0;
+  // Shoelace formula relative to the first vertex, which keeps round-off small far from 0.
+  double a = 0;
+  for (size_t i = 1; i + 1 < n; ++i) a += cross(poly[i] - poly[0], poly[i + 1] - poly[0]);
+  return 0.5 * a;
+}
+
+// Points on the boundary (within 1e-12 of the polygon size) count as inside.
+bool point_in_polygon(const Vec2& p, const std::vector<Vec2>& poly) {
+  if (poly.size() < 3) return false;
+  Vec2 lo = poly[0], hi = poly[0];
+  for (const Vec2& v : poly) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  const auto e = edges_of(poly);
+  return classify(p, all_edges(e), 1e-12 * (hi - lo).norm()) != Where::Outside;
+}
+
+std::vector<Vec2> read_gmsh_nodes(const std::string& path, const std::string& json_path) {
+  return MshReader(path, json_path).read();
+}
+
+std::vector<Vec2> generate_particles(const GeometryConfig& g, const std::string& json_path) {
+  if (!g.msh_file.empty()) return read_gmsh_nodes(g.msh_file, json_path + ".msh");
+
+  const double s = g.spacing;
+  if (!(s > 0) || !std::isfinite(s))
+    throw InputError(json_path + ".spacing: must be > 0, got " + fmt_num(s));
+  const bool jittered = g.fill == "jittered";
+  const bool triangular = g.fill == "triangular";
+  if (!jittered && !triangular && g.fill != "regular")
+    throw InputError(json_path + ".fill: unknown fill '" + g.fill +
+                     "' (expected regular, triangular or jittered)");
+  if (jittered && !(g.jitter >= 0 && g.jitter <= 0.5))
+    throw InputError(json_path + ".jitter: must be in [0, 0.5], got " + fmt_num(g.jitter));
+
+  const double merge_tol = 1e-9 * s;
+  const std::vector<Vec2> outline = checked_loop(g.outline, json_path + ".polygon", "outline", merge_tol);
+  std::vector<std::vector<Vec2>> holes;
+  for (size_t k = 0; k < g.holes.size(); ++k) {
+    const std::string where = json_path + ".holes[" + std::to_string(k) + "]";
+    holes.push_back(checked_loop(g.holes[k], where, "hole", merge_tol));
+    for (size_t i = 0; i < holes.back().size(); ++i)
+      if (!point_in_polygon(holes.back()[i], outline))
+        throw InputError(where + ": vertex " + std::to_string(i) + " lies outside the outline");
+  }
+
+  Vec2 lo = outline[0], hi = outline[0];
+  for (const Vec2& p : outline) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double dy = triangular ? s * std::sqrt(3.0) / 2.0 : s;
+  // A small slack so that a lattice line landing exactly on the far side is not lost to round-off.
+  const long long nx = static_cast<long long>(std::floor((hi.x() - lo.x()) / s + 1e-9));
+  const long long ny = static_cast<long long>(std::floor((hi.y() - lo.y()) / dy + 1e-9));
+  const double estimate = double(nx + 1) * double(ny + 1);
+  if (estimate > 5e7)
+    throw InputError(json_path + ".spacing: " + fmt_num(s) + " would give about " +
+                     fmt_num(estimate) + " lattice points; use a larger spacing");
+
+  Domain dom;
+  dom.tol = merge_tol;
+  dom.loops.push_back(edges_of(outline));
+  for (const auto& h : holes) dom.loops.push_back(edges_of(h));
+
+  std::vector<Vec2> out;
+  PointHash boundary(s), placed(s);
+  auto add_unique = [&](const Vec2& p, PointHash& hash) {
+    if (placed.nearest(p) <= merge_tol) return;
+    out.push_back(p);
+    placed.insert(p);
+    if (&hash != &placed) hash.insert(p);
+  };
+
+  if (g.boundary_nodes) {
+    std::vector<const std::vector<Vec2>*> loops{&outline};
+    for (const auto& h : holes) loops.push_back(&h);
+    for (const auto* loop : loops) {
+      const size_t n = loop->size();
+      for (size_t i = 0; i < n; ++i) {
+        const Vec2& a = (*loop)[i];
+        const Vec2& b = (*loop)[(i + 1) % n];
+        const double parts = std::max(1.0, std::ceil((b - a).norm() / s - 1e-9));
+        const long long m = static_cast<long long>(parts);
+        // Weighted form keeps coordinates exact along axis-aligned edges with integer ends.
+        for (long long k = 0; k < m; ++k)
+          add_unique((a * double(m - k) + b * double(k)) / double(m), boundary);
+      }
+    }
+  }
+
+  // mt19937 is fully specified by the standard, unlike uniform_real_distribution, so mapping its
+  // raw output ourselves gives the same points with every standard library.
+  std::mt19937 rng(g.seed);
+  const double amp = jittered ? g.jitter * s : 0.0;
+  auto draw = [&]() { return ((double(rng()) + 0.5) / 4294967296.0 * 2.0 - 1.0) * amp; };
+  // Two jittered lattice points stay at least (1 - 2 jitter) s apart and keep 0.5 s from the
+  // boundary particles, so the (costly) merge test is only needed for jitter close to 0.5.
+  const bool may_coincide = (1.0 - 2.0 * g.jitter) * s <= 2.0 * merge_tol;
+
+  for (long long j = 0; j <= ny; ++j) {
+    const double y = lo.y() + double(j) * dy;
+    const double x0 = lo.x() + ((triangular && (j % 2 == 1)) ? 0.5 * s : 0.0);
+    const Domain::Band band = dom.band(y - amp, y + amp);
+    for (long long i = 0;; ++i) {
+      const Vec2 p0(x0 + double(i) * s, y);
+      if (p0.x() > hi.x() + merge_tol) break;
+      // Always consume the two draws so a point's jitter does not depend on its neighbours.
+      Vec2 jit = Vec2::Zero();
+      if (jittered) {
+        const double jx = draw(), jy = draw();
+        jit = Vec2(jx, jy);
+      }
+      // The point set is decided on the lattice positions, so jitter only perturbs it.
+      if (!dom.inside(p0, band)) continue;
+      if (g.boundary_nodes && boundary.nearest(p0) < 0.5 * s) continue;
+      if (!jittered) {
+        // Lattice points are distinct by construction; only boundary coincidence needed a check.
+        out.push_back(p0);
+        continue;
+      }
+      // A jittered point that leaves the body, or lands next to a boundary particle, falls back
+      // to its lattice position rather than being lost.
+      Vec2 p = p0 + jit;
+      if (!dom.inside(p, band) || (g.boundary_nodes && boundary.nearest(p) < 0.5 * s)) p = p0;
+      if (may_coincide)
+        add_unique(p, placed);
+      else
+        out.push_back(p);
+    }
+  }
+
+  if (out.empty())
+    throw InputError(json_path + ": no particle generated (spacing " + fmt_num(s) +
+                     " too large for the outline?)");
+  return out;
+}
+
+}  // namespace pfem
