@@ -30,12 +30,16 @@ StepDeformation step_deformation(const TriangleGeometry& g, const Vec6& du, Anal
   Mat2 H = Mat2::Zero();  // displacement gradient of the step
   for (int a = 0; a < 3; ++a) H += Vec2(du[2 * a], du[2 * a + 1]) * g.grad[a].transpose();
   d.F = Mat2::Identity() + H;
+  double h33 = 0;  // hoop displacement gradient u_r / r
   if (type == AnalysisType::Axisymmetric) {
-    const double ur = (du[0] + du[2] + du[4]) / 3.0;  // N_a = 1/3 at the centroid
-    d.F33 = 1.0 + ur / g.radius;
+    h33 = (du[0] + du[2] + du[4]) / (3.0 * g.radius);  // N_a = 1/3 at the centroid
+    d.F33 = 1.0 + h33;
   }
-  const Mat2 C = d.F.transpose() * d.F;
-  d.E << 0.5 * (C(0, 0) - 1.0), 0.5 * (C(1, 1) - 1.0), 0.5 * (d.F33 * d.F33 - 1.0), C(0, 1);
+  // E = sym(H) + H^T H / 2 from the displacement gradient itself: forming F^T F - I would lose
+  // about half the digits of very small strains to cancellation.
+  const Mat2 HtH = H.transpose() * H;
+  d.E << H(0, 0) + 0.5 * HtH(0, 0), H(1, 1) + 0.5 * HtH(1, 1), h33 + 0.5 * h33 * h33,
+      H(0, 1) + H(1, 0) + HtH(0, 1);
   d.J = d.F.determinant() * d.F33;
   return d;
 }

@@ -310,8 +310,23 @@ StepReport Simulation::advance(double dt) {
   gauss_new_.resize(ne);
   VectorX rhs(dofs.n_free), delta(dofs.n_free);
   double du_norm_ref = 0;
+  // With the zero predictor, a non-zero prescribed increment would be applied to the first row
+  // of elements only (large local strains, a poor first tangent). Instead the first iteration is
+  // linearised about the state at t_n: R_1 = R(0) - K(0) du_prescribed.
+  std::vector<Vec2> du_prescribed(n, Vec2::Zero());
+  bool linearise_first = false;
+  if (pred == "zero")
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 2; ++c)
+        if (prescribed[i][c] && in_mesh[i] && du[i][c] != 0) {
+          du_prescribed[i][c] = du[i][c];
+          linearise_first = true;
+        }
+  std::vector<Vec2> du_eval(n);
   for (int it = 1; it <= config_.newton.max_iterations + 1; ++it) {
     t_asm = Clock::now();
+    const bool linearised = linearise_first && it == 1;
+    for (std::size_t i = 0; i < n; ++i) du_eval[i] = linearised ? Vec2(du[i] - du_prescribed[i]) : du[i];
     std::fill(K.valuePtr(), K.valuePtr() + K.nonZeros(), 0.0);
     std::fill(fint.begin(), fint.end(), Vec2::Zero());
     std::vector<Vec2> v_new(n), a_new(n);
@@ -330,7 +345,7 @@ StepReport Simulation::advance(double dt) {
       const Triangle& t = triangles_[e];
       const TriangleGeometry& g = geom[e];
       Vec6 due;
-      for (int a = 0; a < 3; ++a) due.segment<2>(2 * a) = du[t[a]];
+      for (int a = 0; a < 3; ++a) due.segment<2>(2 * a) = du_eval[t[a]];
       const StepDeformation d = step_deformation(g, due, type);
       if (!(d.J > 0)) {
         element_failure = true;
@@ -347,6 +362,11 @@ StepReport Simulation::advance(double dt) {
       mat.update(in, out);
       Vec6 fe = internal_force(g, B, out.S);
       Mat6 Ke = tangent_stiffness(g, B, out.tangent, out.S, type);
+      if (linearised) {
+        Vec6 dpe;
+        for (int a = 0; a < 3; ++a) dpe.segment<2>(2 * a) = du_prescribed[t[a]];
+        fe += Ke * dpe;
+      }
       if (rayleigh_b > 0 && scheme.dynamic) {
         Vec6 ve;
         for (int a = 0; a < 3; ++a) ve.segment<2>(2 * a) = v_new[t[a]];
@@ -402,7 +422,7 @@ StepReport Simulation::advance(double dt) {
     const bool res_ok = rel_res <= config_.newton.residual_tolerance || res < 1e-300;
     const bool du_ok = it > 1 && report.displacement <= config_.newton.displacement_tolerance &&
                        rel_res <= std::sqrt(config_.newton.residual_tolerance);
-    if (res_ok || du_ok || dofs.n_free == 0) {
+    if (!linearised && (res_ok || du_ok || dofs.n_free == 0)) {
       report.converged = true;
       break;
     }

@@ -6,7 +6,7 @@ void interpolate_to_gauss_points(const std::vector<Triangle>& triangles,
                                  const std::vector<StateVec>& nodal,
                                  std::vector<StateVec>& gauss) {
   gauss.resize(triangles.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (triangles.size() > kParallelMinItems)
   for (std::size_t e = 0; e < triangles.size(); ++e) {
     const Triangle& t = triangles[e];
     gauss[e] = (nodal[t[0]] + nodal[t[1]] + nodal[t[2]]) / 3.0;
