@@ -56,6 +56,8 @@ class Simulation {
   // condition at the last converged increment.
   const std::vector<Vec2>& reactions() const { return reactions_; }
   std::size_t free_particle_count() const;
+  // Recompute energies and mass integrals from the current state (after editing it directly).
+  void compute_energies();
   // Force a remesh at the start of the next increment.
   void request_remesh() { mesh_current_ = false; }
 
@@ -87,7 +89,6 @@ class Simulation {
   // a_0 = M^-1 (F_ext(0) - F_int(0)) so that dynamic runs start in balance (Cuadro 2.1 step 1).
   void set_initial_acceleration();
   void set_initial_masses();
-  void compute_energies();
 };
 
 }  // namespace pfem
