@@ -325,9 +325,10 @@ void extract_boundary(const std::vector<Vec2>& points, BodyMesh& mesh) {
 
 // Per-thread scratch reused across calls: this runs every increment, and on large clouds
 // first-touching fresh scratch pages costs about as much as the passes that use it. Each thread
-// keeps the largest size it has seen (roughly 90 bytes per particle).
+// keeps the largest size it has seen (roughly 80 bytes per particle).
 struct VertexWork {
-  double min_len2;  // shortest squared Delaunay edge
+  double mean_len;  // mean length of all its Delaunay edges
+  double ref_len;   // outlier reference: min mean_len over the vertex and its neighbours
   double h_sum;     // sum of the non-outlier edge lengths, then the mean (= nodal h)
   int32_t h_count;  // number of non-outlier edges
   uint8_t used;     // vertex of a kept triangle
@@ -367,7 +368,7 @@ BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShap
   std::vector<VertexWork>& work = scratch.work;
   point.resize(n_vertices);
   local_of.resize(n_vertices);
-  work.assign(n_vertices, {std::numeric_limits<double>::infinity(), 0.0, 0, 0});
+  work.assign(n_vertices, {0.0, 0.0, 0.0, 0, 0});
   {
     int32_t rank = 0;
     for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v, ++rank) {
@@ -391,60 +392,73 @@ BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShap
   std::vector<Triangle>& faces = mesh.triangles;
   faces.resize(n_faces);
 
-  // Our edge e of a face is (vertex e, vertex e+1); it lies opposite vertex e+2, so the face
-  // across it is CGAL's neighbor((e + 2) % 3). CGAL faces are counter-clockwise.
-
-  // Local h: mean Delaunay edge length per particle, ignoring edges longer than twice the
-  // particle's shortest edge (long hull edges across a concavity would otherwise inflate h at
-  // boundary particles and let the alpha filter keep the spanning triangles).
-  // Pass 1, fused with the flattening: shortest squared edge per vertex. Interior edges are
-  // seen twice here, which does not change a minimum.
+  // Flatten: faces by vertex rank, plus the neighbour across each edge.
   for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
     const int32_t id = f->info();
-    Triangle& tri = faces[id];
     for (int i = 0; i < 3; ++i) {
-      tri[i] = f->vertex(i)->info();
+      faces[id][i] = f->vertex(i)->info();
       across[id][i] = f->neighbor((i + 2) % 3)->info();
     }
+  }
+
+  // Local h: mean Delaunay edge length per particle, ignoring outlier edges longer than twice a
+  // reference length. Long hull edges across a concavity would otherwise inflate h at boundary
+  // particles (and let the alpha filter keep the spanning triangles). The reference is the
+  // smallest mean edge length among the particle and its neighbours: a particle at a re-entrant
+  // corner, most of whose edges span the notch, borrows the spacing of a regular neighbour, while
+  // one unusually close neighbour (jittered or compacted clouds) barely moves a mean, so it does
+  // not shrink h and punch spurious holes into the body.
+  // The passes walk half-edges: the half-edge a->b of a face serves endpoint a only, since the
+  // face across holds b->a for b. A hull edge has a single half-edge, which serves both ends.
+  // Pass 1: mean length of all edges per vertex.
+  auto add_all = [&](int32_t v, double len) {
+    work[v].h_sum += len;
+    ++work[v].h_count;
+  };
+  for (int32_t t = 0; t < n_faces; ++t) {
+    const Triangle& tri = faces[t];
     for (int e = 0; e < 3; ++e) {
       const int32_t a = tri[e], b = tri[(e + 1) % 3];
-      const double len2 = (point[a] - point[b]).squaredNorm();
-      work[a].min_len2 = std::min(work[a].min_len2, len2);
-      work[b].min_len2 = std::min(work[b].min_len2, len2);
+      const double len = (point[a] - point[b]).norm();
+      add_all(a, len);
+      if (across[t][e] < 0) add_all(b, len);
     }
   }
-  // Pass 2: mean of the non-outlier edges (len <= 2 min, i.e. len^2 <= 4 min^2), each edge
-  // counted once: from the face with the lower index, or from its only finite face.
+  for (VertexWork& w : work) {
+    w.mean_len = w.h_count > 0 ? w.h_sum / w.h_count : 0.0;
+    w.ref_len = w.mean_len;
+    w.h_sum = 0;
+    w.h_count = 0;
+  }
+  // Pass 1b: reference = min of the own and the neighbours' mean lengths.
   for (int32_t t = 0; t < n_faces; ++t) {
+    const Triangle& tri = faces[t];
     for (int e = 0; e < 3; ++e) {
-      const int32_t other = across[t][e];
-      if (other >= 0 && other < t) continue;
-      const int32_t a = faces[t][e], b = faces[t][(e + 1) % 3];
-      const double len2 = (point[a] - point[b]).squaredNorm();
-      const bool for_a = len2 <= 4.0 * work[a].min_len2;
-      const bool for_b = len2 <= 4.0 * work[b].min_len2;
-      if (!(for_a || for_b)) continue;
-      const double len = std::sqrt(len2);
-      if (for_a) {
-        work[a].h_sum += len;
-        ++work[a].h_count;
-      }
-      if (for_b) {
-        work[b].h_sum += len;
-        ++work[b].h_count;
-      }
+      const int32_t a = tri[e], b = tri[(e + 1) % 3];
+      work[a].ref_len = std::min(work[a].ref_len, work[b].mean_len);
+      work[b].ref_len = std::min(work[b].ref_len, work[a].mean_len);
+    }
+  }
+  // Pass 2: mean of the non-outlier edges, len <= 2 ref_len.
+  auto add_edge = [&](int32_t v, double len) {
+    if (len <= 2.0 * work[v].ref_len) {
+      work[v].h_sum += len;
+      ++work[v].h_count;
+    }
+  };
+  for (int32_t t = 0; t < n_faces; ++t) {
+    const Triangle& tri = faces[t];
+    for (int e = 0; e < 3; ++e) {
+      const int32_t a = tri[e], b = tri[(e + 1) % 3];
+      const double len = (point[a] - point[b]).norm();
+      add_edge(a, len);
+      if (across[t][e] < 0) add_edge(b, len);
     }
   }
   for (VertexWork& w : work) w.h_sum = w.h_count > 0 ? w.h_sum / w.h_count : 0.0;
 
-  // Alpha filter + zero-area removal, fused with the adjacency work. Faces are visited in index
-  // order, so when face t is filtered every neighbour with a lower index is already decided and
-  // each edge between two finite faces is handled from its higher-index face:
-  //   kept-kept: the two triangles join one component (union-find);
-  //   kept-dropped, or kept-infinite: a boundary edge, in the kept triangle's direction so that
-  //   the body is on its left.
-  std::vector<int32_t>& parent = mesh.triangle_component;
-  parent.reserve(n_faces);
+  // Alpha filter + zero-area removal. Kept triangles are compacted in place (k <= t, so no
+  // unread face is overwritten) and translated to particle indices.
   int32_t n_kept = 0;
   for (int32_t t = 0; t < n_faces; ++t) {
     const Triangle tri = faces[t];
@@ -459,31 +473,31 @@ BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShap
                       0.5 * twice_area >= params.min_area_ratio * h_tri * h_tri &&
                       (b - a).squaredNorm() * (c - a).squaredNorm() * (c - b).squaredNorm() <=
                           r_limit * r_limit;
-    const Triangle local = {local_of[tri[0]], local_of[tri[1]], local_of[tri[2]]};
     if (keep) {
-      const int32_t k = n_kept++;
-      kept_index[t] = k;
-      faces[k] = local;  // k <= t: compaction in place never overwrites an unread face
-      parent.push_back(k);
+      kept_index[t] = n_kept;
+      faces[n_kept++] = {local_of[tri[0]], local_of[tri[1]], local_of[tri[2]]};
       for (int32_t v : tri) work[v].used = 1;
-      for (int e = 0; e < 3; ++e) {
-        const int32_t other = across[t][e];
-        if (other < 0) {
-          mesh.boundary_edges.push_back({local[e], local[(e + 1) % 3]});
-        } else if (other < t) {
-          if (kept_index[other] >= 0)
-            unite(parent, k, kept_index[other]);
-          else
-            mesh.boundary_edges.push_back({local[e], local[(e + 1) % 3]});
-        }
-      }
     } else {
       kept_index[t] = -1;
-      for (int e = 0; e < 3; ++e) {
-        const int32_t other = across[t][e];
-        if (other >= 0 && other < t && kept_index[other] >= 0)  // seen from the kept side
-          mesh.boundary_edges.push_back({local[(e + 1) % 3], local[e]});
-      }
+    }
+  }
+
+  // Adjacency among kept triangles: an edge of a kept triangle is a boundary edge iff the face
+  // across is infinite or was dropped; otherwise both triangles join one component
+  // (union-find, each kept-kept edge once from its higher-index face).
+  std::vector<int32_t>& parent = mesh.triangle_component;
+  parent.resize(n_kept);
+  for (int32_t k = 0; k < n_kept; ++k) parent[k] = k;
+  for (int32_t t = 0; t < n_faces; ++t) {
+    const int32_t k = kept_index[t];
+    if (k < 0) continue;
+    for (int e = 0; e < 3; ++e) {
+      const int32_t other = across[t][e];
+      const int32_t other_kept = other >= 0 ? kept_index[other] : -1;
+      if (other_kept < 0)
+        mesh.boundary_edges.push_back({faces[k][e], faces[k][(e + 1) % 3]});
+      else if (other_kept < k)
+        unite(parent, k, other_kept);
     }
   }
   faces.resize(n_kept);
