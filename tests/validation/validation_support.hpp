@@ -28,9 +28,13 @@ inline CaseConfig case_from_json(const nlohmann::json& j) { return parse_case(j,
 // test log and results.csv quote every figure the validation report needs.
 class ResultTable {
  public:
+  // Writes <file> (CSV) and the same rows as a markdown table next to it (<stem>.md), which
+  // scripts/validation_report.sh collects into docs/validation.md.
   explicit ResultTable(const std::string& file = "results.csv")
-      : path_(output_dir() / file), out_(path_) {
+      : path_(output_dir() / file), out_(path_),
+        md_(std::filesystem::path(path_).replace_extension(".md")) {
     out_ << "quantity,measured,reference,tolerance,passed\n";
+    md_ << "| quantity | measured | reference | tolerance | passed |\n|---|---|---|---|---|\n";
   }
   // Records and returns |measured - reference| <= tolerance (absolute).
   bool check_abs(const std::string& what, double measured, double reference, double tol) {
@@ -46,21 +50,38 @@ class ResultTable {
   }
   // Records a figure that has no single reference value (reported, e.g. a convergence rate).
   void note(const std::string& what, double measured) {
-    out_ << fmt::format("{},{:.10g},,,\n", what, measured);
+    out_ << fmt::format("{},{:.10g},,,\n", csv(what), measured);
     out_.flush();
+    md_ << fmt::format("| {} | {:.6g} | | | |\n", md(what), measured);
+    md_.flush();
     fmt::print("[measured] {:<50} {:.6g}\n", what, measured);
   }
 
  private:
   void row(const std::string& what, double m, double r, double tol, bool ok, bool rel = false) {
-    out_ << fmt::format("{},{:.10g},{:.10g},{}{:.3g},{}\n", what, m, r, rel ? "rel " : "", tol,
-                        ok ? "yes" : "NO");
+    out_ << fmt::format("{},{:.10g},{:.10g},{}{:.3g},{}\n", csv(what), m, r, rel ? "rel " : "",
+                        tol, ok ? "yes" : "NO");
     out_.flush();
+    md_ << fmt::format("| {} | {:.6g} | {:.6g} | {}{:.3g} | {} |\n", md(what), m, r,
+                       rel ? "rel " : "abs ", tol, ok ? "yes" : "**NO**");
+    md_.flush();
     fmt::print("[{}] {:<50} measured {:.8g}  reference {:.8g}  tol {}{:.3g}\n", ok ? "ok" : "FAIL",
                what, m, r, rel ? "rel " : "", tol);
   }
+  static std::string md(const std::string& cell) {
+    std::string out;
+    for (char c : cell) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    return out;
+  }
+  static std::string csv(const std::string& field) {
+    if (field.find_first_of(",\"") == std::string::npos) return field;
+    std::string quoted = "\"";
+    for (char c : field) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return quoted + "\"";
+  }
   std::filesystem::path path_;
   std::ofstream out_;
+  std::ofstream md_;
 };
 
 }  // namespace pfem::validation
