@@ -1,2 +1,1 @@
-# Sources of the contact stage.
-target_sources(pfem PRIVATE)
+target_sources(pfem PRIVATE interface_mesh.cpp interface_kernel.cpp)

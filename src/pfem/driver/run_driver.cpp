@@ -43,6 +43,11 @@ double nodal_quantity(const Simulation& sim, const std::string& q, int32_t i) {
   if (q == "boundary") return P.on_boundary[i];
   if (q == "mass") return P.mass[i];
   if (q == "h") return P.h[i];
+  if (q == "contact_pressure") {
+    // Compressive normal traction from the interface, positive in contact.
+    const Vec2& n = P.normal[i];
+    return std::max(0.0, -P.contact_traction[i].dot(n));
+  }
   return std::nan("");
 }
 
@@ -76,8 +81,12 @@ class RunWriter {
     history_ << "increment,time,dt,newton_iterations,residual,remeshed,triangles,free_particles,"
                 "total_mass,mesh_mass,kinetic_energy,strain_energy,gravity_potential,"
                 "external_work";
+    history_ << ",contact_elements,active_contacts,sliding_contacts,max_penetration,"
+                "max_penetration_over_h";
     for (std::size_t k = 0; k < sim.model().dirichlet.size(); ++k)
       history_ << fmt::format(",bc{}_fx,bc{}_fy", k, k);
+    for (const Tool& t : sim.model().tools)
+      history_ << fmt::format(",{}_fx,{}_fy", t.name, t.name);
     for (const Probe& p : sim.model().probes) history_ << "," << p.name;
     history_ << "\n";
     summary_status("running", "", RunResult{}, sim);
@@ -92,7 +101,11 @@ class RunWriter {
                             int(r.remeshed), sim.triangles().size(), sim.free_particle_count(),
                             E.mass, E.mesh_mass, E.kinetic, E.strain, E.gravity_potential,
                             E.external_work);
+    const ContactStats& c = sim.contact_stats();
+    history_ << fmt::format(",{},{},{},{:.6g},{:.6g}", c.elements, c.active, c.sliding,
+                            c.max_penetration, c.max_penetration_ratio);
     for (const Vec2& f : sim.reactions()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
+    for (const Vec2& f : sim.tool_forces()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
     for (const Probe& p : sim.model().probes)
       history_ << fmt::format(",{:.12g}", probe_value(sim, p));
     history_ << "\n";
@@ -107,8 +120,10 @@ class RunWriter {
     snap.points = &P.x;
     snap.triangles = &sim.triangles();
     snap.time = sim.time();
+    // Free particles and tool nodes are shown as vertex cells.
     for (std::size_t i = 0; i < n; ++i)
-      if (P.is_free[i]) snap.vertex_cells.push_back(static_cast<int32_t>(i));
+      if (P.is_free[i] || sim.model().is_tool_node(int32_t(i)))
+        snap.vertex_cells.push_back(static_cast<int32_t>(i));
     auto vec_field = [&](const char* name, auto get) {
       FieldData f{name, 2, std::vector<double>(2 * n)};
       for (std::size_t i = 0; i < n; ++i) {
@@ -122,6 +137,7 @@ class RunWriter {
     vec_field("velocity", [&](std::size_t i) { return P.v[i]; });
     vec_field("acceleration", [&](std::size_t i) { return P.a[i]; });
     vec_field("normal", [&](std::size_t i) { return P.normal[i]; });
+    vec_field("contact_traction", [&](std::size_t i) { return P.contact_traction[i]; });
     FieldData stress{"stress", 9, std::vector<double>(9 * n, 0.0)};
     for (std::size_t i = 0; i < n; ++i) {
       const Voigt s = stress_of(P.state[i]);
@@ -129,7 +145,8 @@ class RunWriter {
       std::copy(t, t + 9, stress.values.begin() + 9 * i);
     }
     snap.point_fields.push_back(std::move(stress));
-    for (const char* name : {"von_mises", "pressure", "density", "body", "boundary", "mass", "h"}) {
+    for (const char* name : {"von_mises", "pressure", "density", "body", "boundary", "mass", "h",
+                             "contact_pressure"}) {
       FieldData f{name, 1, {}};
       nodal_scalar_field(sim, name, f.values);
       snap.point_fields.push_back(std::move(f));
@@ -172,6 +189,12 @@ class RunWriter {
       opt.title = fmt::format("{}   t = {:.4g} s   increment {}", config_.title, sim.time(),
                               sim.increment());
       opt.field_label = pc.field;
+      for (const Tool& t : sim.model().tools) {
+        std::vector<Vec2> line;
+        for (int32_t i : t.nodes) line.push_back(P.x[i]);
+        if (!t.edges.empty() && t.edges.back()[1] == t.nodes.front()) line.push_back(line.front());
+        opt.outlines.push_back(std::move(line));
+      }
       write_field_png((dir_ / fmt::format("png/{}_{:06d}.png", pc.field, sim.increment())).string(),
                       P.x, sim.triangles(), field, snap.vertex_cells, opt);
     }
@@ -202,7 +225,8 @@ class RunWriter {
         r.initial_mass > 0 ? (sim.energies().mass - r.initial_mass) / r.initial_mass : 0.0;
     j["snapshots"] = snapshots_;
     j["wall_time_s"] = r.wall_time;
-    j["phase_times_s"] = {{"remesh", t.remesh},     {"assemble", t.assemble},
+    j["phase_times_s"] = {{"remesh", t.remesh},     {"contact", t.contact},
+                          {"assemble", t.assemble},
                           {"solve", t.solve},       {"transfer", t.transfer},
                           {"output", t.output}};
     write_text_atomic(dir_ / "summary.json", j.dump(2) + "\n");

@@ -136,6 +136,52 @@ struct PngConfig {
   bool show_mesh = true;
 };
 
+// A rigid tool (punch, die wall, core rod, feed shoe, floor): a polyline or closed polygon
+// discretised into nodes at `spacing`, moved as a rigid body. The tool's material lies on the
+// LEFT of the outline as given (counter-clockwise polygons; a floor drawn left to right has the
+// material below it).
+struct ToolConfig {
+  std::string name;
+  std::string json_path;
+  std::vector<Vec2> outline;
+  bool closed = true;
+  double spacing = 0;                         // mm, node spacing along the outline
+  std::string motion = "fixed";               // fixed | displacement | velocity
+  TimeTable table;                            // (t, ux, uy) or (t, vx, vy) rows
+  // Optional rigid rotation about a point (rad as a function of time), added to the translation.
+  std::optional<Vec2> rotation_center;
+  TimeTable rotation;                         // (t, angle) rows
+};
+
+// Friction law of a contact pair (SPEC §5).
+struct FrictionConfig {
+  std::string law = "frictionless";           // frictionless | coulomb | norton_hoff
+  double mu = 0;                              // Coulomb coefficient
+  // Norton-Hoff: P_T = -mu(v,eta) sign(v_T) |v_T|^exponent <P_N>, mu = nu(|v|) kappa(eta) with
+  //   nu(v)   = mu_static + (mu_dynamic - mu_static) (1 - exp(-|v| / velocity_scale))
+  //   kappa(eta) = 1 / (1 + density_sensitivity * max(eta - reference_relative_density, 0))
+  double mu_static = 0, mu_dynamic = 0;       // nu at v = 0 and v -> infinity
+  double velocity_scale = 1.0;                // mm/s
+  double exponent = 0.0;                      // Norton-Hoff alpha (0: rate-independent magnitude)
+  double velocity_regularisation = 1e-3;      // mm/s, smooths sign(v) near v = 0
+  double density_sensitivity = 0.0;
+  double reference_relative_density = 0.0;
+};
+
+// Contact between two bodies/tools, or of a body with itself (a == b), through ACIM interface
+// elements (SPEC §5).
+struct ContactPairConfig {
+  std::string json_path;
+  std::string a, b;                           // body or tool names
+  int a_index = -1, b_index = -1;             // contact-entity indices: bodies first, then tools
+  double normal_penalty = 1e6;                // K_N, MPa
+  double tangent_penalty = 1e3;               // K_T, MPa
+  double shrink_factor = 0.1;                 // f: boundary offset f*h used to build the CDT
+  double reach_alpha = 1.4;                   // keep interface triangles with r <= reach_alpha*h
+  double reference_gap = 0;                   // g_ref, mm
+  FrictionConfig friction;
+};
+
 struct OutputConfig {
   int every = 1;                              // write VTU/PNG every N increments (and at the end)
   bool vtu = true;
@@ -159,6 +205,8 @@ struct CaseConfig {
   std::vector<BoundaryConditionConfig> bcs;
   std::vector<LoadConfig> loads;
   std::vector<InitialConditionConfig> initial_conditions;
+  std::vector<ToolConfig> tools;
+  std::vector<ContactPairConfig> contacts;
   OutputConfig output;
   nlohmann::json resolved;                    // the whole case with defaults filled in (echoed at start)
   std::vector<std::string> warnings;          // accepted but suspicious settings (printed by the app)

@@ -18,6 +18,7 @@ void Particles::resize(std::size_t n) {
   mass.resize(n, 0.0);
   h.resize(n, 0.0);
   body.resize(n, -1);
+  contact_traction.resize(n, Vec2::Zero());
   state.resize(n, StateVec::Zero());
   on_boundary.resize(n, 0);
   is_free.resize(n, 0);
@@ -52,7 +53,7 @@ std::vector<int32_t> select_particles(const Model& model, const Selection& sel,
     double best = std::numeric_limits<double>::infinity();
     int32_t arg = -1;
     for (std::size_t i = 0; i < P.size(); ++i) {
-      if (body >= 0 && P.body[i] != body) continue;
+      if ((body >= 0 && P.body[i] != body) || model.is_tool_node(int32_t(i))) continue;
       const double d = (P.x0[i] - q).squaredNorm();
       if (d < best) best = d, arg = static_cast<int32_t>(i);
     }
@@ -60,7 +61,7 @@ std::vector<int32_t> select_particles(const Model& model, const Selection& sel,
   } else {
     for (std::size_t i = 0; i < P.size(); ++i) {
       const Vec2& p = P.x0[i];
-      if (body >= 0 && P.body[i] != body) continue;
+      if ((body >= 0 && P.body[i] != body) || model.is_tool_node(int32_t(i))) continue;
       if (sel.box) {
         const auto& b = *sel.box;
         if (p.x() < b[0] - tol || p.x() > b[2] + tol || p.y() < b[1] - tol || p.y() > b[3] + tol)
@@ -119,6 +120,40 @@ Model build_model(const CaseConfig& config) {
     body_names.push_back(bc.name);
   }
   if (P.size() == 0) throw InputError("bodies: no particle was generated");
+  // Rigid tools: nodes along each outline edge at about the given spacing, vertices included.
+  for (std::size_t k = 0; k < config.tools.size(); ++k) {
+    const ToolConfig& tc = config.tools[k];
+    Tool tool;
+    tool.name = tc.name;
+    tool.entity = static_cast<int32_t>(model.bodies.size() + k);
+    tool.motion = tc.motion;
+    tool.table = tc.table;
+    if (tc.rotation_center) tool.rotates = true, tool.rotation_center = *tc.rotation_center;
+    tool.rotation = tc.rotation;
+    const std::size_t nv = tc.outline.size();
+    const std::size_t n_edges = tc.closed ? nv : nv - 1;
+    std::vector<Vec2> pts;
+    for (std::size_t e = 0; e < n_edges; ++e) {
+      const Vec2 a = tc.outline[e], b = tc.outline[(e + 1) % nv];
+      const int parts = std::max(1, int(std::ceil((b - a).norm() / tc.spacing - 1e-9)));
+      for (int s = 0; s < parts; ++s) pts.push_back(a + (b - a) * (double(s) / parts));
+    }
+    if (!tc.closed) pts.push_back(tc.outline.back());
+    const std::size_t first = P.size();
+    P.resize(first + pts.size());
+    for (std::size_t q = 0; q < pts.size(); ++q) {
+      const std::size_t i = first + q;
+      P.x[i] = P.x0[i] = pts[q];
+      P.body[i] = tool.entity;
+      P.h[i] = tc.spacing;
+      tool.nodes.push_back(static_cast<int32_t>(i));
+    }
+    for (std::size_t q = 0; q + 1 < pts.size(); ++q)
+      tool.edges.push_back({tool.nodes[q], tool.nodes[q + 1]});
+    if (tc.closed) tool.edges.push_back({tool.nodes.back(), tool.nodes.front()});
+    model.tools.push_back(std::move(tool));
+  }
+  model.contacts = config.contacts;
   Vec2 lo = P.x0[0], hi = P.x0[0];
   for (const Vec2& p : P.x0) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   model.model_size = std::max((hi - lo).norm(), 1e-12);

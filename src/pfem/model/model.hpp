@@ -18,7 +18,8 @@ struct Particles {
   std::vector<Vec2> v, a;    // velocity, acceleration
   std::vector<double> mass;  // constant, set at t = 0
   std::vector<double> h;     // local spacing from the last remesh
-  std::vector<int32_t> body;
+  std::vector<int32_t> body;        // contact entity: body index, or n_bodies + tool index
+  std::vector<Vec2> contact_traction;  // traction on the particle's entity from the interface
   std::vector<StateVec> state;       // smoothed Gauss-point state (stress, density, internals)
   std::vector<uint8_t> on_boundary;  // from the last remesh
   std::vector<uint8_t> is_free;      // in no triangle at the last remesh
@@ -60,6 +61,20 @@ struct SurfaceLoad {
   double factor(double t) const { return ramp.empty() ? 1.0 : ramp.at(t)[0]; }
 };
 
+// A rigid tool: nodes along its outline (particles with prescribed motion and no mass) and the
+// oriented boundary edges between them (tool material on the left).
+struct Tool {
+  std::string name;
+  int32_t entity = -1;                            // contact-entity index (after the bodies)
+  std::vector<int32_t> nodes;                     // global particle ids
+  std::vector<std::array<int32_t, 2>> edges;
+  std::string motion = "fixed";                   // fixed | displacement | velocity
+  TimeTable table;
+  bool rotates = false;
+  Vec2 rotation_center = Vec2::Zero();
+  TimeTable rotation;
+};
+
 struct Probe {
   std::string name, quantity;
   std::vector<int32_t> particles;
@@ -71,12 +86,15 @@ struct Model {
   Vec2 gravity = Vec2::Zero();
   Particles particles;
   std::vector<Body> bodies;
+  std::vector<Tool> tools;
+  std::vector<ContactPairConfig> contacts;
   std::vector<std::unique_ptr<Material>> materials;
   std::vector<DirichletCondition> dirichlet;
   std::vector<SurfaceLoad> loads;
   std::vector<Probe> probes;
   double model_size = 1;       // bounding-box diagonal at t = 0
   double initial_spacing = 1;  // smallest body spacing (for messages and defaults)
+  bool is_tool_node(int32_t i) const { return particles.body[i] >= int32_t(bodies.size()); }
   const Material& material_of_particle(int32_t i) const {
     return *materials[bodies[particles.body[i]].material];
   }

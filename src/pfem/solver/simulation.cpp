@@ -1,5 +1,6 @@
 #include "pfem/solver/simulation.hpp"
 
+#include "pfem/contact/interface_kernel.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
 
 #include <Eigen/Geometry>
@@ -64,6 +65,7 @@ Simulation::Simulation(const CaseConfig& config, Model model)
   previous_increment_.assign(n, Vec2::Zero());
   last_external_.assign(n, Vec2::Zero());
   reactions_.assign(model_.dirichlet.size(), Vec2::Zero());
+  tool_forces_.assign(model_.tools.size(), Vec2::Zero());
   remesh();
   set_initial_masses();
   set_initial_acceleration();
@@ -130,6 +132,7 @@ void Simulation::remesh() {
   times_.transfer += seconds_since(t1);
   mesh_current_ = true;
   mesh_ever_built_ = true;
+  interface_current_ = false;
 }
 
 void Simulation::set_initial_masses() {
@@ -211,6 +214,37 @@ void Simulation::set_initial_acceleration() {
   last_external_ = external_forces(0.0);
 }
 
+void Simulation::build_interfaces() {
+  interface_.clear();
+  if (model_.contacts.empty()) return;
+  const auto t0 = Clock::now();
+  InterfaceInput in;
+  in.x = &model_.particles.x;
+  in.h = &model_.particles.h;
+  in.entity = &model_.particles.body;
+  in.pairs = &model_.contacts;
+  in.analysis = model_.analysis;
+  in.thickness = model_.thickness;
+  for (std::size_t b = 0; b < model_.bodies.size(); ++b)
+    in.boundaries.push_back({int32_t(b), model_.bodies[b].boundary_edges});
+  for (const Tool& t : model_.tools) {
+    in.boundaries.push_back({t.entity, t.edges});
+    boundary_normals(model_.particles.x, t.edges, model_.particles.normal);
+  }
+  interface_ = build_contact_interface(in);
+  // Tangential (stick) stress carried by the particles: interpolate it onto the new elements.
+  const Particles& P = model_.particles;
+  interface_sigma_t_.assign(interface_.size(), 0.0);
+  for (std::size_t k = 0; k < interface_.size(); ++k) {
+    const InterfaceElement& el = interface_[k];
+    // Traction on the base entity is +sigma_T T; on the apex entity -sigma_T T.
+    const double on_base = 0.5 * (P.contact_traction[el.q1] + P.contact_traction[el.q2]).dot(el.tangent);
+    const double on_apex = -P.contact_traction[el.p].dot(el.tangent);
+    interface_sigma_t_[k] = 0.5 * (on_base + on_apex);
+  }
+  times_.contact += seconds_since(t0);
+}
+
 StepReport Simulation::advance(double dt) {
   StepReport report;
   Particles& P = model_.particles;
@@ -223,12 +257,19 @@ StepReport Simulation::advance(double dt) {
     remesh();
     report.remeshed = true;
   }
+  if (!interface_current_) {
+    build_interfaces();
+    interface_current_ = true;
+  }
   const std::size_t ne = triangles_.size();
+  const std::size_t ni = interface_.size();
 
-  // Equation numbering: particles in the mesh, minus prescribed components.
+  // Equation numbering: particles in the mesh or in an interface element, minus prescribed
+  // components.
   std::vector<uint8_t> in_mesh(n, 0);
   for (const Triangle& t : triangles_)
     for (int a = 0; a < 3; ++a) in_mesh[t[a]] = 1;
+  for (const InterfaceElement& el : interface_) in_mesh[el.p] = in_mesh[el.q1] = in_mesh[el.q2] = 1;
   std::vector<Vec2> du(n, Vec2::Zero());
   std::vector<std::array<uint8_t, 2>> prescribed(n, {0, 0});
   for (const DirichletCondition& d : model_.dirichlet) {
@@ -258,6 +299,27 @@ StepReport Simulation::advance(double dt) {
       }
     }
   }
+  for (const Tool& tool : model_.tools) {
+    for (int32_t i : tool.nodes) {
+      Vec2 target = P.x0[i];
+      if (tool.rotates) {
+        const Eigen::Rotation2D<double> R(tool.rotation.at(t_new)[0]);
+        target = tool.rotation_center + R * (P.x0[i] - tool.rotation_center);
+      }
+      Vec2 step = target - P.x[i];
+      if (tool.motion == "displacement") {
+        const auto u = tool.table.at(t_new);
+        step += Vec2(u[0], u[1]);
+      } else if (tool.motion == "velocity") {
+        // Translation so far is x - (rotated x0); add this step's integral of the velocity.
+        Vec2 moved = P.x[i] - target;
+        step += moved + Vec2(integrate_table(tool.table, 0, time_, t_new),
+                             integrate_table(tool.table, 1, time_, t_new));
+      }
+      du[i] = step;
+      prescribed[i] = {1, 1};
+    }
+  }
   DofMap dofs;
   dofs.eq.assign(2 * n, -1);
   for (std::size_t i = 0; i < n; ++i)
@@ -279,7 +341,9 @@ StepReport Simulation::advance(double dt) {
 
   auto t_asm = Clock::now();
   SparsePattern pattern;
-  pattern.build(dofs, n, triangles_);
+  std::vector<Triangle> connectivity = triangles_;  // elements, then interface elements
+  for (const InterfaceElement& el : interface_) connectivity.push_back({el.p, el.q1, el.q2});
+  pattern.build(dofs, n, connectivity);
   SparseMatrix K = pattern.make_matrix();
   std::vector<int32_t> diagonal(dofs.n_free, -1);
   for (int32_t col = 0; col < dofs.n_free; ++col)
@@ -303,8 +367,14 @@ StepReport Simulation::advance(double dt) {
   const double c_acc = scheme.dynamic ? (1 - scheme.alpha_b) / (scheme.beta * dt * dt) : 0;
   const double c_vel = scheme.dynamic ? scheme.gamma / (scheme.beta * dt) : 0;
   std::vector<Vec2> fint(n), residual(n);
-  bool symmetric = true;
-  for (const auto& m : model_.materials) symmetric = symmetric && m.get()->symmetric_tangent();
+  bool material_symmetric = true;
+  for (const auto& m : model_.materials)
+    material_symmetric = material_symmetric && m.get()->symmetric_tangent();
+  bool symmetric = material_symmetric;
+  interface_eps_.assign(ni, 0.0);
+  interface_eps_prev_.assign(ni, 0.0);
+  interface_sigma_t_new_.assign(ni, 0.0);
+  interface_sigma_n_.assign(ni, 0.0);
   LinearSolver solver;
   solver.set_policy(config_.newton.linear_solver);
   gauss_new_.resize(ne);
@@ -384,6 +454,42 @@ StepReport Simulation::advance(double dt) {
           fint[t[a]][c] += fe[2 * a + c];
         }
     }
+    // Interface elements (ACIM): assembled like elements, after them in the pattern.
+    bool interface_symmetric = true;
+    ContactStats cstats;
+    cstats.elements = ni;
+    double pen_change = 0;
+    for (std::size_t k = 0; k < ni; ++k) {
+      const InterfaceElement& el = interface_[k];
+      const int32_t nodes[3] = {el.p, el.q1, el.q2};
+      Vec6 due;
+      for (int a = 0; a < 3; ++a) due.segment<2>(2 * a) = du_eval[nodes[a]];
+      const int32_t powder = model_.is_tool_node(el.p) ? el.q1 : el.p;
+      const double rho_ref = model_.material_of_particle(powder).reference_density;
+      const double eta = rho_ref > 0 ? P.state[powder][kDensityOffset] / rho_ref : 1.0;
+      const InterfaceResponse r = interface_response(el, model_.contacts[el.pair], due, dt,
+                                                     interface_sigma_t_[k], eta);
+      interface_eps_[k] = r.eps_n;
+      interface_sigma_t_new_[k] = r.sigma_t;
+      interface_sigma_n_[k] = r.sigma_n;
+      if (it > 1) pen_change = std::max(pen_change, std::abs(r.eps_n - interface_eps_prev_[k]) *
+                                                        el.hc / std::max(P.h[el.p], 1e-300));
+      interface_eps_prev_[k] = r.eps_n;
+      if (r.active) {
+        ++cstats.active;
+        cstats.sliding += r.sliding;
+        const double pen = -el.hc * r.eps_n;
+        cstats.max_penetration = std::max(cstats.max_penetration, pen);
+        cstats.max_penetration_ratio =
+            std::max(cstats.max_penetration_ratio, pen / std::max(P.h[el.p], 1e-300));
+      }
+      interface_symmetric = interface_symmetric && r.symmetric;
+      scatter_add(K.valuePtr(), pattern.scatter(ne + k), r.tangent);
+      for (int a = 0; a < 3; ++a) fint[nodes[a]] += r.force.segment<2>(2 * a);
+    }
+    contact_trial_ = cstats;
+    pen_change_ = pen_change;
+    symmetric = material_symmetric && interface_symmetric;
     if (element_failure) {
       report.message = fmt::format("inverted element in Newton iteration {}", it);
       times_.assemble += seconds_since(t_asm);
@@ -422,7 +528,9 @@ StepReport Simulation::advance(double dt) {
     const bool res_ok = rel_res <= config_.newton.residual_tolerance || res < 1e-300;
     const bool du_ok = it > 1 && report.displacement <= config_.newton.displacement_tolerance &&
                        rel_res <= std::sqrt(config_.newton.residual_tolerance);
-    if (!linearised && (res_ok || du_ok || dofs.n_free == 0)) {
+    // Third norm (Cuadros 3.9/3.12/3.14): the penetration must have settled, relative to h.
+    const bool pen_ok = pen_change_ <= config_.newton.penetration_tolerance;
+    if (!linearised && (res_ok || du_ok || dofs.n_free == 0) && pen_ok) {
       report.converged = true;
       break;
     }
@@ -460,6 +568,31 @@ StepReport Simulation::advance(double dt) {
       for (int c = 0; c < 2; ++c)
         if (d.components[c]) r[c] -= residual[i][c];
     reactions_[k] = r;
+  }
+  // Contact: tool resultants, converged interface stresses, nodal contact tractions.
+  for (std::size_t k = 0; k < model_.tools.size(); ++k) {
+    Vec2 f = Vec2::Zero();
+    for (int32_t i : model_.tools[k].nodes) f -= residual[i];
+    tool_forces_[k] = f;
+  }
+  contact_stats_ = contact_trial_;
+  interface_sigma_t_ = interface_sigma_t_new_;
+  {
+    // Traction on each particle's entity, weighted mean over its interface elements (the
+    // contact state is rebuilt from the gaps every increment, so no increment is smoothed).
+    std::vector<double> wsum(n, 0.0);
+    std::fill(P.contact_traction.begin(), P.contact_traction.end(), Vec2::Zero());
+    for (std::size_t k = 0; k < ni; ++k) {
+      const InterfaceElement& el = interface_[k];
+      const Vec2 on_base = interface_sigma_n_[k] * el.normal + interface_sigma_t_[k] * el.tangent;
+      const double w = el.weight;
+      P.contact_traction[el.q1] += w * on_base;
+      P.contact_traction[el.q2] += w * on_base;
+      P.contact_traction[el.p] -= w * on_base;
+      wsum[el.q1] += w, wsum[el.q2] += w, wsum[el.p] += w;
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (wsum[i] > 0) P.contact_traction[i] /= wsum[i];
   }
   const auto t_tr = Clock::now();
   std::vector<double> weights(ne);
@@ -511,6 +644,7 @@ StepReport Simulation::advance(double dt) {
   // Gauss-point state stays on its elements (no transfer needed).
   const int every = config_.remesh.every;
   mesh_current_ = !(every > 0 && increment_ % every == 0);
+  interface_current_ = false;  // the particles moved: rebuild the interface mesh
   compute_energies();
   return report;
 }

@@ -3,6 +3,7 @@
 // Gauss-point increments to the particles -> move the particles.
 #pragma once
 #include "pfem/common/types.hpp"
+#include "pfem/contact/interface_mesh.hpp"
 #include "pfem/geometry/alpha_shape_mesh.hpp"
 #include "pfem/io/case.hpp"
 #include "pfem/model/model.hpp"
@@ -15,7 +16,7 @@
 namespace pfem {
 
 struct PhaseTimes {
-  double remesh = 0, assemble = 0, solve = 0, transfer = 0, output = 0;
+  double remesh = 0, contact = 0, assemble = 0, solve = 0, transfer = 0, output = 0;
 };
 
 struct StepReport {
@@ -26,6 +27,14 @@ struct StepReport {
   bool remeshed = false;
   std::string message;        // why it failed
   const char* backend = "";
+};
+
+struct ContactStats {
+  std::size_t elements = 0;        // interface elements built for the increment
+  std::size_t active = 0;          // in contact (eps_N < 0) at convergence
+  std::size_t sliding = 0;         // slipping (Coulomb) or viscous (Norton-Hoff)
+  double max_penetration = 0;      // max -h_c eps_N over active elements, mm
+  double max_penetration_ratio = 0;  // same, divided by the local h
 };
 
 struct Energies {
@@ -55,6 +64,11 @@ class Simulation {
   // Reaction force (sum over its particles of the constrained components) of each Dirichlet
   // condition at the last converged increment.
   const std::vector<Vec2>& reactions() const { return reactions_; }
+  // Resultant contact force on each rigid tool at the last converged increment (N; axisymmetric:
+  // total over the circumference).
+  const std::vector<Vec2>& tool_forces() const { return tool_forces_; }
+  const std::vector<InterfaceElement>& interface_elements() const { return interface_; }
+  const ContactStats& contact_stats() const { return contact_stats_; }
   std::size_t free_particle_count() const;
   // Recompute energies and mass integrals from the current state (after editing it directly).
   void compute_energies();
@@ -77,10 +91,19 @@ class Simulation {
   std::vector<StateVec> gauss_new_;   // trial state at t_{n+1}
   bool mesh_current_ = false;         // mesh built on the current particle positions
   bool mesh_ever_built_ = false;
+  bool interface_current_ = false;    // interface mesh built on the current positions
 
   // Per-increment data.
   std::vector<Vec2> previous_increment_;
   std::vector<Vec2> reactions_;
+  std::vector<Vec2> tool_forces_;
+  std::vector<InterfaceElement> interface_;
+  std::vector<double> interface_sigma_t_;  // converged tangential stress per interface element
+  ContactStats contact_stats_, contact_trial_;
+  std::vector<double> interface_eps_, interface_eps_prev_, interface_sigma_t_new_,
+      interface_sigma_n_;
+  double pen_change_ = 0;
+  void build_interfaces();
   std::vector<Vec2> last_external_;   // external nodal forces of the last increment (work)
 
   void remesh();

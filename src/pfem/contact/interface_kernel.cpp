@@ -1,0 +1,71 @@
+#include "pfem/contact/interface_kernel.hpp"
+
+#include <cmath>
+
+namespace pfem {
+
+double norton_hoff_mu(const FrictionConfig& f, double speed, double eta, double* dmu_dspeed) {
+  // nu: bounded growth with sliding speed (fig. 3.13); kappa: decreasing with density (fig. 3.14).
+  const double e = std::exp(-speed / f.velocity_scale);
+  const double nu = f.mu_static + (f.mu_dynamic - f.mu_static) * (1 - e);
+  const double kappa =
+      1.0 / (1.0 + f.density_sensitivity * std::max(eta - f.reference_relative_density, 0.0));
+  if (dmu_dspeed) *dmu_dspeed = (f.mu_dynamic - f.mu_static) * e / f.velocity_scale * kappa;
+  return nu * kappa;
+}
+
+InterfaceResponse interface_response(const InterfaceElement& el, const ContactPairConfig& pair,
+                                     const Vec6& du, double dt, double sigma_t_n,
+                                     double relative_density) {
+  InterfaceResponse r;
+  const double c[3] = {1.0, -(1.0 - el.xi), -el.xi};  // weights of p, q1, q2 in du_p - du_proj
+  Vec6 bN, bT;
+  for (int a = 0; a < 3; ++a) {
+    bN.segment<2>(2 * a) = c[a] * el.normal / el.hc;
+    bT.segment<2>(2 * a) = c[a] * el.tangent / (2 * el.hc);
+  }
+  r.eps_n = el.gap0 / el.hc + bN.dot(du);
+  const double eps_t = bT.dot(du);
+  r.slip = 2 * el.hc * eps_t;
+  if (r.eps_n >= 0) return r;  // open: no force, no stiffness (contact released)
+  r.active = true;
+  const double KN = pair.normal_penalty;
+  r.sigma_n = KN * r.eps_n;
+  Vec6 dsigma_t = Vec6::Zero();  // d sigma_T / d du
+  const FrictionConfig& fr = pair.friction;
+  if (fr.law == "coulomb") {
+    const double trial = sigma_t_n + pair.tangent_penalty * eps_t;
+    const double limit = fr.mu * (-r.sigma_n);
+    if (std::abs(trial) <= limit) {
+      r.sigma_t = trial;  // stick (Cuadro 3.5)
+      dsigma_t = pair.tangent_penalty * bT;
+    } else {
+      const double s = trial > 0 ? 1.0 : -1.0;  // slip: opposes the sliding (Cuadro 3.6)
+      r.sigma_t = s * limit;
+      dsigma_t = -s * fr.mu * KN * bN;
+      r.sliding = true;
+      r.symmetric = false;
+    }
+  } else if (fr.law == "norton_hoff") {
+    // P_T = -mu(v, eta) sign(v_T)|v_T|^alpha <P_N> with a regularised sign near v = 0.
+    const double v = r.slip / dt;
+    const double vr = fr.velocity_regularisation;
+    const double q = v * v + vr * vr;
+    const double g = v * std::pow(q, 0.5 * (fr.exponent - 1));  // ~ sign(v)|v|^alpha
+    const double dg_dv = std::pow(q, 0.5 * (fr.exponent - 1)) * (1 + (fr.exponent - 1) * v * v / q);
+    double dmu = 0;
+    const double mu = norton_hoff_mu(fr, std::abs(v), relative_density, &dmu);
+    const double pn = -r.sigma_n;
+    r.sigma_t = mu * g * pn;
+    const double dv = 2 * el.hc / dt;  // dv/d(eps_t)
+    const double dsig_dv = (dmu * (v >= 0 ? 1.0 : -1.0) * g + mu * dg_dv) * pn;
+    dsigma_t = dsig_dv * dv * bT - mu * g * KN * bN;
+    r.sliding = true;
+    r.symmetric = false;
+  }
+  r.force = el.weight * (r.sigma_n * bN + 2 * r.sigma_t * bT);
+  r.tangent = el.weight * (KN * bN * bN.transpose() + 2 * bT * dsigma_t.transpose());
+  return r;
+}
+
+}  // namespace pfem

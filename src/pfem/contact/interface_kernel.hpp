@@ -1,0 +1,36 @@
+// Interface-element kernel (SPEC §5, monograph §3.4.5-3.4.9): the interface element acts as a
+// penalty "material" on a virtual element of height h_c over the base segment q1-q2, so that
+// h_c * eps_N is exactly the linearised signed gap (the SPEC erratum on eqs. 3.55/3.60/3.62):
+//   eps_N = gap0/h_c + N.(du_p - (1 - xi) du_q1 - xi du_q2)/h_c       (Cuadro 3.2)
+//   eps_T = T.(du_p - (1 - xi) du_q1 - xi du_q2)/(2 h_c),  slip u_T = 2 h_c eps_T
+// (the tangential strain T.de.N of the virtual element without its base-rotation part, so that
+// a rigid rotation of two touching bodies produces no slip).
+// Stresses: sigma_N = K_N eps_N when eps_N < 0 (else 0); friction per law. Nodal forces
+// f = w (sigma_N b_N + 2 sigma_T b_T) with w the virtual element volume; dof order p, q1, q2.
+#pragma once
+#include "pfem/contact/interface_mesh.hpp"
+
+namespace pfem {
+
+struct InterfaceResponse {
+  Vec6 force = Vec6::Zero();   // internal force (p, q1, q2)
+  Mat6 tangent = Mat6::Zero();
+  double eps_n = 0;            // normal strain (h_c eps_n = linearised gap)
+  double sigma_n = 0;          // normal pseudo-stress (<= 0 in contact)
+  double sigma_t = 0;          // tangential pseudo-stress
+  double slip = 0;             // u_T of the step
+  bool active = false;
+  bool sliding = false;
+  bool symmetric = true;
+};
+
+// du: increments of p, q1, q2. sigma_t_n: tangential stress carried from t_n (Coulomb stick
+// memory). relative_density: eta of the powder at the contact (Norton-Hoff kappa(eta)).
+InterfaceResponse interface_response(const InterfaceElement& el, const ContactPairConfig& pair,
+                                     const Vec6& du, double dt, double sigma_t_n,
+                                     double relative_density);
+
+// Norton-Hoff friction coefficient mu(v, eta) = nu(|v|) kappa(eta) and d mu / d|v|.
+double norton_hoff_mu(const FrictionConfig& f, double speed, double eta, double* dmu_dspeed);
+
+}  // namespace pfem

@@ -1,0 +1,57 @@
+// ACIM interface meshes (SPEC §5, monograph §3.4.2): the gap between the boundaries of bodies
+// and tools is triangulated with a constrained Delaunay triangulation of the (slightly shrunk)
+// boundaries; every gap triangle that links a boundary segment q1-q2 of one entity to a node p of
+// another entity (or of a non-adjacent part of the same boundary) becomes an interface element.
+#pragma once
+#include "pfem/common/types.hpp"
+#include "pfem/io/case.hpp"
+
+#include <vector>
+
+namespace pfem {
+
+// The boundary of one contact entity (a deformable body, or a rigid tool), in global particle ids.
+struct ContactBoundary {
+  int32_t entity = -1;                            // bodies first, then tools
+  std::vector<std::array<int32_t, 2>> edges;      // oriented: entity material on the left of a->b
+};
+
+struct InterfaceElement {
+  int32_t p = -1, q1 = -1, q2 = -1;  // apex node; base segment on the other side of the gap
+  int32_t pair = -1;                 // index into the contact pairs
+  Vec2 normal = Vec2::Zero();        // N: outward unit normal of the base at t_n (fixed in the step)
+  Vec2 tangent = Vec2::Zero();       // T = (q2 - q1) / |q2 - q1|
+  double hc = 0;                     // |q1 q2| at t_n
+  double xi = 0;                     // projection of p on the base line, X_proj = q1 + xi (q2 - q1)
+  double gap0 = 0;                   // (X_p - X_q1).N - g_ref at t_n (negative: penetration)
+  double weight = 0;                 // volume of the virtual element (1/2 hc^2 times thickness or 2 pi r)
+};
+
+struct InterfaceStats {
+  std::size_t gap_triangles = 0;     // CDT triangles outside every entity
+  std::size_t elements = 0;
+  std::size_t rejected_reach = 0;    // circumradius > reach_alpha * h
+  std::size_t rejected_projection = 0;  // p projects outside the extended base (App. II.B)
+  std::size_t rejected_pair = 0;     // the two entities are not a declared pair
+};
+
+struct InterfaceInput {
+  const std::vector<Vec2>* x = nullptr;          // positions at t_n
+  const std::vector<double>* h = nullptr;        // nodal spacing
+  const std::vector<int32_t>* entity = nullptr;  // entity of each particle
+  std::vector<ContactBoundary> boundaries;
+  const std::vector<ContactPairConfig>* pairs = nullptr;
+  AnalysisType analysis = AnalysisType::PlaneStrain;
+  double thickness = 1;
+  double projection_margin = 0.1;  // App. II.B: base segment extended by this fraction each side
+};
+
+std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
+                                                      InterfaceStats* stats = nullptr);
+
+// Outward unit normals (length-weighted mean of adjacent edge normals) of the nodes of oriented
+// boundary edges; other entries are left untouched.
+void boundary_normals(const std::vector<Vec2>& x, const std::vector<std::array<int32_t, 2>>& edges,
+                      std::vector<Vec2>& normals);
+
+}  // namespace pfem

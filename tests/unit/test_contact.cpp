@@ -1,0 +1,261 @@
+// Unit tests of the ACIM contact: the virtual-element gap identity (SPEC §5 erratum), tangents of
+// every friction law against finite differences, and the interface-mesh construction.
+#include "pfem/contact/interface_kernel.hpp"
+#include "pfem/contact/interface_mesh.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <set>
+
+using namespace pfem;
+
+namespace {
+
+// Base q1=(0,0)-q2=(2,0) seen from above: body A below (material on the left of q1->q2 means the
+// edge must run right-to-left for material below; we build the element by hand instead).
+InterfaceElement make_element(const Vec2& p, const Vec2& q1, const Vec2& q2) {
+  InterfaceElement el;
+  el.p = 0, el.q1 = 1, el.q2 = 2, el.pair = 0;
+  const Vec2 d = q2 - q1;
+  el.hc = d.norm();
+  el.tangent = d / el.hc;
+  el.normal = Vec2(el.tangent.y(), -el.tangent.x());
+  el.xi = (p - q1).dot(el.tangent) / el.hc;
+  el.gap0 = (p - q1).dot(el.normal);
+  el.weight = 0.5 * el.hc * el.hc;
+  return el;
+}
+
+ContactPairConfig pair_with(const std::string& law) {
+  ContactPairConfig c;
+  c.normal_penalty = 1e4;
+  c.tangent_penalty = 1e2;
+  c.friction.law = law;
+  c.friction.mu = 0.3;
+  c.friction.mu_static = 0.2;
+  c.friction.mu_dynamic = 0.5;
+  c.friction.velocity_scale = 2.0;
+  c.friction.exponent = 0.4;
+  c.friction.velocity_regularisation = 0.05;
+  c.friction.density_sensitivity = 1.5;
+  c.friction.reference_relative_density = 0.4;
+  return c;
+}
+
+void expect_tangent_matches_fd(const InterfaceElement& el, const ContactPairConfig& pair,
+                               const Vec6& du, double sigma_t_n, const char* what) {
+  const double dt = 0.1, eta = 0.6;
+  const InterfaceResponse r = interface_response(el, pair, du, dt, sigma_t_n, eta);
+  ASSERT_TRUE(r.active) << what;
+  Mat6 fd;
+  const double h = 1e-8;
+  for (int k = 0; k < 6; ++k) {
+    Vec6 up = du, um = du;
+    up[k] += h;
+    um[k] -= h;
+    fd.col(k) = (interface_response(el, pair, up, dt, sigma_t_n, eta).force -
+                 interface_response(el, pair, um, dt, sigma_t_n, eta).force) /
+                (2 * h);
+  }
+  EXPECT_LT((r.tangent - fd).norm(), 1e-6 * r.tangent.norm()) << what;
+}
+
+}  // namespace
+
+TEST(InterfaceKernel, HcTimesNormalStrainIsTheLinearisedGap) {
+  // p above a tilted base; any increment: h_c eps_N = gap0 + N.(du_p - du_proj) exactly.
+  const Vec2 q1(0.3, -0.1), q2(2.1, 0.4), p(1.0, 0.25);
+  const InterfaceElement el = make_element(p, q1, q2);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  for (int trial = 0; trial < 20; ++trial) {
+    Vec6 du;
+    for (int k = 0; k < 6; ++k) du[k] = U(rng);
+    const InterfaceResponse r = interface_response(el, pair_with("frictionless"), du, 1, 0, 1);
+    const Vec2 dproj = (1 - el.xi) * du.segment<2>(2) + el.xi * du.segment<2>(4);
+    const double gap_lin = el.gap0 + el.normal.dot(du.segment<2>(0) - dproj);
+    EXPECT_NEAR(el.hc * r.eps_n, gap_lin, 1e-15);
+    // The exact new gap differs from it only by second-order terms (rotation of the base).
+    const Vec2 np = p + du.segment<2>(0), nq1 = q1 + du.segment<2>(2), nq2 = q2 + du.segment<2>(4);
+    const Vec2 t = (nq2 - nq1).normalized();
+    const double gap_exact = (np - nq1).dot(Vec2(t.y(), -t.x()));
+    EXPECT_NEAR(gap_lin, gap_exact, 2e-3);
+  }
+  EXPECT_NEAR(el.gap0, (p - q1).dot(el.normal), 1e-15);
+}
+
+TEST(InterfaceKernel, OpenGapHasNoForceAndContactPushesApart) {
+  // Base along +x with outward normal (0,-1): p below the base is outside (positive gap).
+  const Vec2 q1(0, 0), q2(1, 0);
+  InterfaceElement el = make_element(Vec2(0.5, -0.2), q1, q2);
+  ASSERT_GT(el.gap0, 0);
+  InterfaceResponse r = interface_response(el, pair_with("frictionless"), Vec6::Zero(), 1, 0, 1);
+  EXPECT_FALSE(r.active);
+  EXPECT_EQ(r.force.norm(), 0.0);
+  // Push p through the base by 0.25: penetration -> force on p (= -internal force) along N.
+  Vec6 du = Vec6::Zero();
+  du[1] = 0.25;
+  r = interface_response(el, pair_with("frictionless"), du, 1, 0, 1);
+  ASSERT_TRUE(r.active);
+  EXPECT_NEAR(r.eps_n, -0.05, 1e-15);
+  const Vec2 force_on_p = -r.force.segment<2>(0);
+  EXPECT_GT(force_on_p.dot(el.normal), 0.0);  // pushed back out of the base body, along N
+  // Equilibrium of the element: forces sum to zero.
+  EXPECT_LT((r.force.segment<2>(0) + r.force.segment<2>(2) + r.force.segment<2>(4)).norm(),
+            1e-12 * r.force.norm());
+  // Pressure: force on p = sigma_N * h_c / 2 (virtual element of height h_c, unit thickness).
+  EXPECT_NEAR(force_on_p.norm(), std::abs(r.sigma_n) * el.hc / 2, 1e-12);
+}
+
+TEST(InterfaceKernel, TangentsMatchFiniteDifferences) {
+  const Vec2 q1(0.0, 0.0), q2(1.2, 0.1), p(0.5, -0.02);
+  const InterfaceElement el = make_element(p, q1, q2);
+  Vec6 du;
+  du << 0.01, 0.1, -0.002, 0.001, 0.003, -0.002;  // p pushed into the base, sliding along it
+  expect_tangent_matches_fd(el, pair_with("frictionless"), du, 0.0, "normal");
+  // Coulomb stick: small tangential motion with a small carried stress.
+  Vec6 stick = du;
+  stick[0] = 1e-5;
+  const InterfaceResponse rs = interface_response(el, pair_with("coulomb"), stick, 0.1, 0.0, 0.6);
+  ASSERT_FALSE(rs.sliding);
+  expect_tangent_matches_fd(el, pair_with("coulomb"), stick, 0.0, "coulomb stick");
+  // Coulomb slip (a stiff tangential penalty makes the trial stress exceed mu |sigma_N|).
+  ContactPairConfig slipping = pair_with("coulomb");
+  slipping.tangent_penalty = 1e6;
+  const InterfaceResponse rl = interface_response(el, slipping, du, 0.1, 0.0, 0.6);
+  ASSERT_TRUE(rl.sliding);
+  EXPECT_NEAR(std::abs(rl.sigma_t), 0.3 * std::abs(rl.sigma_n), 1e-12);
+  EXPECT_GT(rl.sigma_t * rl.slip, 0.0);  // the tangential stress resists the sliding
+  expect_tangent_matches_fd(el, slipping, du, 0.0, "coulomb slip");
+  // Norton-Hoff, both signs of the sliding speed.
+  expect_tangent_matches_fd(el, pair_with("norton_hoff"), du, 0.0, "norton-hoff +");
+  Vec6 back = du;
+  back[0] = -0.01;
+  expect_tangent_matches_fd(el, pair_with("norton_hoff"), back, 0.0, "norton-hoff -");
+}
+
+TEST(InterfaceKernel, NortonHoffCoefficientShape) {
+  const FrictionConfig f = pair_with("norton_hoff").friction;
+  double d0 = 0;
+  // Bounded growth with speed (fig. 3.13) ...
+  EXPECT_NEAR(norton_hoff_mu(f, 0.0, 0.0, &d0), 0.2, 1e-15);
+  EXPECT_LT(norton_hoff_mu(f, 1.0, 0.0, nullptr), norton_hoff_mu(f, 4.0, 0.0, nullptr));
+  EXPECT_NEAR(norton_hoff_mu(f, 1e3, 0.0, nullptr), 0.5, 1e-12);
+  EXPECT_GT(d0, 0.0);
+  // ... decreasing with relative density above the reference (fig. 3.14).
+  EXPECT_GT(norton_hoff_mu(f, 1.0, 0.5, nullptr), norton_hoff_mu(f, 1.0, 0.9, nullptr));
+  EXPECT_EQ(norton_hoff_mu(f, 1.0, 0.3, nullptr), norton_hoff_mu(f, 1.0, 0.4, nullptr));
+}
+
+namespace {
+
+// Two entities: a lower block (entity 0) and an upper block (entity 1), as boundary loops only.
+struct TwoBlocks {
+  std::vector<Vec2> x;
+  std::vector<double> h;
+  std::vector<int32_t> entity;
+  std::vector<ContactBoundary> boundaries;
+  std::vector<ContactPairConfig> pairs;
+  // Rectangle boundary loop (counter-clockwise) with n_x nodes per horizontal side.
+  void add_rectangle(double x0, double y0, double x1, double y1, int nx, int ny, int ent) {
+    ContactBoundary b;
+    b.entity = ent;
+    std::vector<int32_t> loop;
+    auto add = [&](double px, double py) {
+      loop.push_back(static_cast<int32_t>(x.size()));
+      x.emplace_back(px, py);
+      h.push_back((x1 - x0) / (nx - 1));
+      entity.push_back(ent);
+    };
+    for (int i = 0; i < nx - 1; ++i) add(x0 + (x1 - x0) * i / (nx - 1), y0);
+    for (int j = 0; j < ny - 1; ++j) add(x1, y0 + (y1 - y0) * j / (ny - 1));
+    for (int i = nx - 1; i > 0; --i) add(x0 + (x1 - x0) * i / (nx - 1), y1);
+    for (int j = ny - 1; j > 0; --j) add(x0, y0 + (y1 - y0) * j / (ny - 1));
+    for (std::size_t k = 0; k < loop.size(); ++k)
+      b.edges.push_back({loop[k], loop[(k + 1) % loop.size()]});
+    boundaries.push_back(b);
+  }
+  std::vector<InterfaceElement> build(InterfaceStats* st = nullptr) {
+    InterfaceInput in;
+    in.x = &x;
+    in.h = &h;
+    in.entity = &entity;
+    in.boundaries = boundaries;
+    in.pairs = &pairs;
+    return build_contact_interface(in, st);
+  }
+};
+
+}  // namespace
+
+TEST(InterfaceMesh, TouchingBlocksLinkOppositeFacesOnly) {
+  TwoBlocks tb;
+  tb.add_rectangle(0, 0, 4, 1, 5, 3, 0);
+  tb.add_rectangle(0, 1.0, 4, 2, 9, 3, 1);  // non-coincident nodes on the contact line
+  ContactPairConfig pair;
+  pair.a_index = 0, pair.b_index = 1;
+  tb.pairs = {pair};
+  const auto els = tb.build();
+  ASSERT_FALSE(els.empty());
+  std::set<int32_t> linked;
+  for (const auto& el : els) {
+    // Every element links the contact line y = 1: base and apex on opposite entities, gap 0.
+    EXPECT_NE(tb.entity[el.p], tb.entity[el.q1]);
+    EXPECT_EQ(tb.entity[el.q1], tb.entity[el.q2]);
+    EXPECT_NEAR(tb.x[el.q1].y(), 1.0, 1e-12);
+    EXPECT_NEAR(tb.x[el.p].y(), 1.0, 1e-12);
+    EXPECT_NEAR(el.gap0, 0.0, 1e-12);
+    // Fig. 3.34: no element may use a node as apex towards a base that is not on the facing side.
+    EXPECT_NEAR(std::abs(el.normal.y()), 1.0, 1e-12);
+    linked.insert({el.p, el.q1, el.q2});
+  }
+  // The strip between 5 and 9 nodes holds (5 - 1) + (9 - 1) gap triangles, all elements, and
+  // every node of the contact line takes part.
+  EXPECT_EQ(els.size(), 12u);
+  EXPECT_EQ(linked.size(), 14u);
+}
+
+TEST(InterfaceMesh, FarApartBodiesGetNoInterface) {
+  TwoBlocks tb;
+  tb.add_rectangle(0, 0, 4, 1, 5, 3, 0);
+  tb.add_rectangle(0, 6.0, 4, 7, 5, 3, 1);  // 5 mm apart, h = 1, reach 1.4 h
+  ContactPairConfig pair;
+  pair.a_index = 0, pair.b_index = 1;
+  tb.pairs = {pair};
+  InterfaceStats st;
+  EXPECT_TRUE(tb.build(&st).empty());
+  EXPECT_GT(st.rejected_reach, 0u);
+}
+
+TEST(InterfaceMesh, ConcavePocketSelfContactIsDetected) {
+  // A "U" shaped body whose two arms face each other across a gap of 0.2 h: self-contact.
+  TwoBlocks tb;
+  ContactBoundary b;
+  b.entity = 0;
+  const std::vector<Vec2> outline = {{0, 0}, {3, 0}, {3, 3}, {1.6, 3}, {1.6, 1}, {1.4, 1},
+                                     {1.4, 3}, {0, 3}};
+  std::vector<int32_t> loop;
+  for (std::size_t k = 0; k < outline.size(); ++k) {
+    const Vec2 a = outline[k], c = outline[(k + 1) % outline.size()];
+    const int parts = std::max(1, int(std::round((c - a).norm() / 0.5)));
+    for (int s = 0; s < parts; ++s) {
+      loop.push_back(static_cast<int32_t>(tb.x.size()));
+      tb.x.push_back(a + (c - a) * (double(s) / parts));
+      tb.h.push_back(0.5);
+      tb.entity.push_back(0);
+    }
+  }
+  for (std::size_t k = 0; k < loop.size(); ++k) b.edges.push_back({loop[k], loop[(k + 1) % loop.size()]});
+  tb.boundaries = {b};
+  ContactPairConfig self;
+  self.a_index = self.b_index = 0;
+  tb.pairs = {self};
+  const auto els = tb.build();
+  ASSERT_FALSE(els.empty());
+  for (const auto& el : els) {
+    // Only the facing inner walls x = 1.4 and x = 1.6 are linked, across the 0.2 mm gap.
+    EXPECT_NEAR(std::abs(el.normal.x()), 1.0, 1e-12);
+    EXPECT_NEAR(std::abs(el.gap0), 0.2, 1e-9);
+  }
+}
