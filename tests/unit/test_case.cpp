@@ -23,6 +23,18 @@ json minimal() {
   })");
 }
 
+// minimal() with a closed punch above the block, moved down by a displacement table, and an open
+// floor along y = 0 drawn right to left (so its material, on the left, is below the line).
+json with_tools() {
+  json j = minimal();
+  j["tools"] = json::parse(R"([
+    {"name": "punch", "outline": [[2, 10.5], [18, 10.5], [18, 15], [2, 15]], "spacing": 0.5,
+     "motion": {"type": "displacement", "table": [[0, 0, 0], [1, 0, -2]]}},
+    {"name": "floor", "closed": false, "outline": [[25, 0], [-5, 0]], "spacing": 1}
+  ])");
+  return j;
+}
+
 std::string error_of(const json& j) {
   try {
     parse_case(j);
@@ -168,6 +180,9 @@ TEST(CaseParser, MinimalCaseGetsEveryDefault) {
   EXPECT_EQ(c.output.png_options.field, o0.png_options.field);
   EXPECT_TRUE(c.output.probes.empty());
   EXPECT_TRUE(c.warnings.empty());
+
+  EXPECT_TRUE(c.tools.empty());
+  EXPECT_TRUE(c.contacts.empty());
 }
 
 TEST(CaseParser, DensityIsConvertedFromGramsPerCubicCentimetre) {
@@ -198,6 +213,15 @@ TEST(CaseParser, ResolvedJsonHasDefaultsAndParsesToTheSameCase) {
   EXPECT_EQ(r["output"]["vtu"], true);
   EXPECT_EQ(r["output"]["png"], false);
   EXPECT_EQ(r["materials"]["steel"]["type"], "linear_elastic");
+  EXPECT_EQ(r["tools"], json::array());
+  EXPECT_EQ(r["contact"]["pairs"], json::array());
+  const json& d = r["contact"]["defaults"];
+  EXPECT_DOUBLE_EQ(d["normal_penalty"].get<double>(), 1e6);
+  EXPECT_DOUBLE_EQ(d["tangent_penalty"].get<double>(), 1e3);
+  EXPECT_DOUBLE_EQ(d["shrink_factor"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(d["reach_alpha"].get<double>(), 1.4);
+  EXPECT_DOUBLE_EQ(d["reference_gap"].get<double>(), 0.0);
+  EXPECT_EQ(d["friction"], json({{"law", "frictionless"}}));
 
   // The resolved tree is itself a valid case describing the same run.
   const CaseConfig again = parse_case(r);
@@ -300,6 +324,176 @@ TEST(CaseParser, LowRemeshAlphaIsAcceptedWithAWarning) {
   EXPECT_DOUBLE_EQ(c.remesh.alpha, 0.9);
   ASSERT_EQ(c.warnings.size(), 1u);
   EXPECT_EQ(c.warnings[0].rfind("remeshing.alpha:", 0), 0u);
+}
+
+TEST(CaseParser, ToolsAndContactPairs) {
+  json j = with_tools();
+  j["bodies"].push_back(json::parse(R"({"name": "billet", "material": "steel",
+      "geometry": {"rectangle": [30, 0, 40, 10], "spacing": 1}})"));
+  j["tools"][0]["motion"]["rotation"] =
+      json::parse(R"({"center": [10, 12], "table": [[0, 0], [1, 0.1]]})");
+  j["contact"] = json::parse(R"({
+    "defaults": {"normal_penalty": 2e6, "friction": {"law": "coulomb", "mu": 0.2}},
+    "pairs": [
+      {"bodies": ["punch", "block"], "shrink_factor": 0.2, "friction": {"mu": 0.3}},
+      {"bodies": ["block", "billet"], "reach_alpha": 1.6, "reference_gap": 0.01,
+       "friction": {"law": "norton_hoff", "mu_static": 0.3, "mu_dynamic": 0.1,
+                    "velocity_scale": 2, "exponent": 0.5, "velocity_regularisation": 1e-4,
+                    "density_sensitivity": 0.5, "reference_relative_density": 0.6}},
+      {"bodies": ["billet", "billet"], "tangent_penalty": 500, "friction": {"law": "frictionless"}}
+    ]})");
+  const CaseConfig c = parse_case(j);
+
+  ASSERT_EQ(c.tools.size(), 2u);
+  const ToolConfig& punch = c.tools[0];
+  EXPECT_EQ(punch.name, "punch");
+  EXPECT_EQ(punch.json_path, "tools[0]");
+  EXPECT_TRUE(punch.closed);
+  ASSERT_EQ(punch.outline.size(), 4u);
+  EXPECT_EQ(punch.outline[0], Vec2(2, 10.5));
+  EXPECT_EQ(punch.outline[2], Vec2(18, 15));
+  EXPECT_DOUBLE_EQ(punch.spacing, 0.5);
+  EXPECT_EQ(punch.motion, "displacement");
+  EXPECT_EQ(punch.table.t, (std::vector<double>{0, 1}));
+  EXPECT_EQ(punch.table.values[1], (std::vector<double>{0, -2}));
+  EXPECT_DOUBLE_EQ(punch.table.at(0.25)[1], -0.5);
+  ASSERT_TRUE(punch.rotation_center.has_value());
+  EXPECT_EQ(*punch.rotation_center, Vec2(10, 12));
+  EXPECT_EQ(punch.rotation.t, (std::vector<double>{0, 1}));
+  EXPECT_DOUBLE_EQ(punch.rotation.at(0.5)[0], 0.05);
+
+  const ToolConfig& floor = c.tools[1];
+  EXPECT_EQ(floor.name, "floor");
+  EXPECT_EQ(floor.json_path, "tools[1]");
+  EXPECT_FALSE(floor.closed);
+  ASSERT_EQ(floor.outline.size(), 2u);
+  EXPECT_EQ(floor.outline[0], Vec2(25, 0));
+  EXPECT_EQ(floor.outline[1], Vec2(-5, 0));
+  EXPECT_DOUBLE_EQ(floor.spacing, 1.0);
+  EXPECT_EQ(floor.motion, "fixed");
+  EXPECT_TRUE(floor.table.empty());
+  EXPECT_FALSE(floor.rotation_center.has_value());
+  EXPECT_TRUE(floor.rotation.empty());
+
+  ASSERT_EQ(c.contacts.size(), 3u);
+  // Body-tool: the body becomes `a` and the tool `b`; entity indices are bodies then tools.
+  const ContactPairConfig& p0 = c.contacts[0];
+  EXPECT_EQ(p0.json_path, "contact.pairs[0]");
+  EXPECT_EQ(p0.a, "block");
+  EXPECT_EQ(p0.b, "punch");
+  EXPECT_EQ(p0.a_index, 0);
+  EXPECT_EQ(p0.b_index, 2);
+  EXPECT_DOUBLE_EQ(p0.normal_penalty, 2e6);  // from the defaults
+  EXPECT_DOUBLE_EQ(p0.tangent_penalty, 1e3);
+  EXPECT_DOUBLE_EQ(p0.shrink_factor, 0.2);
+  EXPECT_DOUBLE_EQ(p0.reach_alpha, 1.4);
+  EXPECT_DOUBLE_EQ(p0.reference_gap, 0.0);
+  EXPECT_EQ(p0.friction.law, "coulomb");  // the law of the defaults, mu overridden
+  EXPECT_DOUBLE_EQ(p0.friction.mu, 0.3);
+
+  const ContactPairConfig& p1 = c.contacts[1];
+  EXPECT_EQ(p1.json_path, "contact.pairs[1]");
+  EXPECT_EQ(p1.a, "block");
+  EXPECT_EQ(p1.b, "billet");
+  EXPECT_EQ(p1.a_index, 0);
+  EXPECT_EQ(p1.b_index, 1);
+  EXPECT_DOUBLE_EQ(p1.normal_penalty, 2e6);
+  EXPECT_DOUBLE_EQ(p1.tangent_penalty, 1e3);
+  EXPECT_DOUBLE_EQ(p1.shrink_factor, 0.1);
+  EXPECT_DOUBLE_EQ(p1.reach_alpha, 1.6);
+  EXPECT_DOUBLE_EQ(p1.reference_gap, 0.01);
+  const FrictionConfig& nh = p1.friction;
+  EXPECT_EQ(nh.law, "norton_hoff");
+  EXPECT_DOUBLE_EQ(nh.mu, 0.0);  // another law starts from the built-in values
+  EXPECT_DOUBLE_EQ(nh.mu_static, 0.3);
+  EXPECT_DOUBLE_EQ(nh.mu_dynamic, 0.1);
+  EXPECT_DOUBLE_EQ(nh.velocity_scale, 2.0);
+  EXPECT_DOUBLE_EQ(nh.exponent, 0.5);
+  EXPECT_DOUBLE_EQ(nh.velocity_regularisation, 1e-4);
+  EXPECT_DOUBLE_EQ(nh.density_sensitivity, 0.5);
+  EXPECT_DOUBLE_EQ(nh.reference_relative_density, 0.6);
+
+  const ContactPairConfig& p2 = c.contacts[2];  // self-contact
+  EXPECT_EQ(p2.a, "billet");
+  EXPECT_EQ(p2.b, "billet");
+  EXPECT_EQ(p2.a_index, 1);
+  EXPECT_EQ(p2.b_index, 1);
+  EXPECT_DOUBLE_EQ(p2.normal_penalty, 2e6);
+  EXPECT_DOUBLE_EQ(p2.tangent_penalty, 500.0);
+  EXPECT_DOUBLE_EQ(p2.shrink_factor, 0.1);
+  EXPECT_DOUBLE_EQ(p2.reach_alpha, 1.4);
+  EXPECT_DOUBLE_EQ(p2.reference_gap, 0.0);
+  EXPECT_EQ(p2.friction.law, "frictionless");
+  EXPECT_DOUBLE_EQ(p2.friction.mu, 0.0);
+
+  // The floor is in no pair: accepted, with a warning.
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_EQ(c.warnings[0], "tools[1]: tool 'floor' is in no contact pair, so nothing touches it");
+
+  // The resolved case spells out every pair option and parses back to the same case.
+  const json& r = c.resolved;
+  EXPECT_EQ(r["tools"][1]["motion"], json({{"type", "fixed"}}));
+  EXPECT_EQ(r["tools"][1]["closed"], false);
+  EXPECT_EQ(r["tools"][0]["closed"], true);
+  EXPECT_EQ(r["contact"]["pairs"][0]["bodies"], json({"block", "punch"}));
+  EXPECT_DOUBLE_EQ(r["contact"]["pairs"][2]["normal_penalty"].get<double>(), 2e6);
+  EXPECT_DOUBLE_EQ(r["contact"]["pairs"][1]["shrink_factor"].get<double>(), 0.1);
+  EXPECT_EQ(r["contact"]["pairs"][0]["friction"], json({{"law", "coulomb"}, {"mu", 0.3}}));
+  EXPECT_EQ(r["contact"]["pairs"][2]["friction"], json({{"law", "frictionless"}}));
+  EXPECT_DOUBLE_EQ(r["contact"]["pairs"][1]["friction"]["velocity_scale"].get<double>(), 2.0);
+  const CaseConfig again = parse_case(r);
+  EXPECT_EQ(again.resolved, r);
+  ASSERT_EQ(again.contacts.size(), 3u);
+  EXPECT_EQ(again.contacts[0].friction.law, "coulomb");
+  EXPECT_DOUBLE_EQ(again.contacts[0].friction.mu, 0.3);
+  EXPECT_EQ(again.contacts[1].friction.law, "norton_hoff");
+  EXPECT_DOUBLE_EQ(again.contacts[1].friction.reference_relative_density, 0.6);
+  EXPECT_EQ(again.contacts[2].a_index, 1);
+  EXPECT_EQ(again.tools[0].rotation.values, punch.rotation.values);
+}
+
+TEST(CaseParser, PairsInheritTheContactDefaults) {
+  json j = with_tools();
+  j["contact"] = json::parse(R"({
+    "defaults": {"friction": {"law": "norton_hoff", "mu_static": 0.4, "mu_dynamic": 0.2,
+                              "exponent": 0.2}},
+    "pairs": [{"bodies": ["block", "floor"]},
+              {"bodies": ["block", "punch"], "friction": {"exponent": 0.7}},
+              {"bodies": ["block", "block"], "friction": {"law": "coulomb", "mu": 0.1}}]})");
+  const CaseConfig c = parse_case(j);
+  ASSERT_EQ(c.contacts.size(), 3u);
+  EXPECT_EQ(c.contacts[0].b_index, 2);  // floor is tools[1]: entity 1 + 1
+  EXPECT_EQ(c.contacts[0].friction.law, "norton_hoff");
+  EXPECT_DOUBLE_EQ(c.contacts[0].friction.mu_static, 0.4);
+  EXPECT_DOUBLE_EQ(c.contacts[0].friction.exponent, 0.2);
+  EXPECT_DOUBLE_EQ(c.contacts[0].friction.velocity_scale, 1.0);
+  EXPECT_DOUBLE_EQ(c.contacts[1].friction.mu_dynamic, 0.2);
+  EXPECT_DOUBLE_EQ(c.contacts[1].friction.exponent, 0.7);
+  EXPECT_EQ(c.contacts[1].b_index, 1);
+  EXPECT_EQ(c.contacts[2].friction.law, "coulomb");
+  EXPECT_DOUBLE_EQ(c.contacts[2].friction.mu, 0.1);
+  EXPECT_DOUBLE_EQ(c.contacts[2].friction.mu_static, 0.0);
+  EXPECT_TRUE(c.warnings.empty());  // both tools are used, the floor faces the block correctly
+  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+}
+
+TEST(CaseParser, OpenToolDrawnTheWrongWayRoundGivesAWarning) {
+  json j = with_tools();
+  j["tools"][1]["outline"] = json::parse("[[-5, 0], [25, 0]]");  // material above: in the block
+  j["contact"] = json::parse(R"({"pairs": [{"bodies": ["block", "floor"]},
+                                           {"bodies": ["block", "punch"]}]})");
+  const CaseConfig c = parse_case(j);
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_EQ(c.warnings[0].rfind("tools[1].outline: body 'block' lies on the tool's material side", 0),
+            0u)
+      << c.warnings[0];
+
+  // A die drawn around the block with its material outside: no warning.
+  j["tools"][1]["outline"] = json::parse("[[21, 12], [21, -1], [-1, -1], [-1, 12]]");
+  EXPECT_TRUE(parse_case(j).warnings.empty());
+  // The same die drawn the other way has the block inside its material.
+  j["tools"][1]["outline"] = json::parse("[[-1, 12], [-1, -1], [21, -1], [21, 12]]");
+  EXPECT_EQ(parse_case(j).warnings.size(), 1u);
 }
 
 // ------------------------------------------------------------------ rejected cases
@@ -507,6 +701,153 @@ TEST(CaseParser, RejectsBadInputWithThePathInTheMessage) {
   for (const BadCase& bc : cases) {
     SCOPED_TRACE(bc.name);
     json j = minimal();
+    bc.edit(j);
+    const std::string& expected = bc.message_start;
+    const std::string msg = error_of(j);
+    EXPECT_EQ(msg.rfind(expected, 0), 0u) << "message: " << msg << "\nexpected start: " << expected;
+  }
+}
+
+TEST(CaseParser, RejectsBadToolsAndContactWithThePathInTheMessage) {
+  auto pairs = [](const char* text) {
+    return [p = std::string(text)](json& j) { j["contact"] = {{"pairs", json::parse(p)}}; };
+  };
+  const std::vector<BadCase> cases = {
+      {"unknown pair name with suggestion", pairs(R"([{"bodies": ["block", "pnch"]}])"),
+       "contact.pairs[0].bodies[1]: no body or tool named 'pnch' (bodies: block; tools: punch, "
+       "floor) (did you mean 'punch'?)"},
+      {"tool-tool pair", pairs(R"([{"bodies": ["punch", "floor"]}])"),
+       "contact.pairs[0].bodies: 'punch' and 'floor' are both tools; two rigid tools cannot form "
+       "a contact pair"},
+      {"tool self-contact", pairs(R"([{"bodies": ["floor", "floor"]}])"),
+       "contact.pairs[0].bodies: tool 'floor' cannot be in contact with itself"},
+      {"duplicate pair", pairs(R"([{"bodies": ["block", "punch"]}, {"bodies": ["punch", "block"]}])"),
+       "contact.pairs[1].bodies: the pair (block, punch) is already defined in contact.pairs[0]"},
+      {"duplicate self-contact", pairs(R"([{"bodies": ["block", "block"]}, {"bodies": ["block", "block"]}])"),
+       "contact.pairs[1].bodies: the pair (block, block) is already defined in contact.pairs[0]"},
+      {"pair of one name", pairs(R"([{"bodies": ["block"]}])"),
+       "contact.pairs[0].bodies: expected two names [a, b]"},
+      {"pair without bodies", pairs(R"([{"normal_penalty": 1}])"),
+       "contact.pairs[0].bodies: required value is missing"},
+      {"clockwise closed tool",
+       [](json& j) { j["tools"][0]["outline"] = json::parse("[[2, 10.5], [2, 15], [18, 15], [18, 10.5]]"); },
+       "tools[0].outline: closed outline is clockwise; list the vertices counter-clockwise (tool "
+       "material on the left)"},
+      {"self-intersecting closed tool",
+       [](json& j) { j["tools"][0]["outline"] = json::parse("[[0, 20], [10, 30], [10, 20], [0, 30]]"); },
+       "tools[0].outline: closed outline intersects itself: edge 0-1 meets edge 2-3"},
+      {"closed tool touching itself",
+       [](json& j) {
+         j["tools"][0]["outline"] = json::parse("[[0, 20], [10, 20], [10, 30], [5, 20], [0, 30]]");
+       },
+       "tools[0].outline: closed outline intersects itself: edge 0-1 meets edge 2-3"},
+      {"closed tool folding back",
+       [](json& j) { j["tools"][0]["outline"] = json::parse("[[0, 20], [10, 20], [5, 20]]"); },
+       "tools[0].outline: closed outline intersects itself: edge 1-2 folds back onto edge 0-1"},
+      {"closed tool of two points",
+       [](json& j) { j["tools"][0]["outline"] = json::parse("[[0, 20], [10, 20]]"); },
+       "tools[0].outline: a closed outline needs at least 3 points, got 2 (set \"closed\": false "
+       "for a single segment)"},
+      {"open tool of one point", [](json& j) { j["tools"][1]["outline"] = json::parse("[[0, 0]]"); },
+       "tools[1].outline: an open outline needs at least 2 points, got 1"},
+      {"repeated first point",
+       [](json& j) { j["tools"][0]["outline"].push_back(j["tools"][0]["outline"][0]); },
+       "tools[0].outline[4]: repeats the first point; a closed outline is closed implicitly"},
+      {"zero-length edge",
+       [](json& j) { j["tools"][1]["outline"] = json::parse("[[25, 0], [25, 0], [-5, 0]]"); },
+       "tools[1].outline[1]: same point as outline[0] (zero-length edge)"},
+      {"missing tool spacing", [](json& j) { j["tools"][1].erase("spacing"); },
+       "tools[1].spacing: required value is missing"},
+      {"zero tool spacing", [](json& j) { j["tools"][1]["spacing"] = 0; },
+       "tools[1].spacing: must be > 0, got 0"},
+      {"bad friction law", pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "colomb"}}])"),
+       "contact.pairs[0].friction.law: must be one of frictionless, coulomb, norton_hoff; got "
+       "'colomb' (did you mean 'coulomb'?)"},
+      {"coulomb with negative mu",
+       pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "coulomb", "mu": -0.1}}])"),
+       "contact.pairs[0].friction.mu: must be >= 0, got -0.1"},
+      {"coulomb without mu",
+       pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "coulomb"}}])"),
+       "contact.pairs[0].friction.mu: required value is missing"},
+      {"norton_hoff exponent 2",
+       pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "norton_hoff",
+                 "mu_static": 0.2, "mu_dynamic": 0.1, "exponent": 2}}])"),
+       "contact.pairs[0].friction.exponent: must be in [0, 1], got 2"},
+      {"norton_hoff zero velocity scale",
+       pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "norton_hoff",
+                 "mu_static": 0.2, "mu_dynamic": 0.1, "velocity_scale": 0}}])"),
+       "contact.pairs[0].friction.velocity_scale: must be > 0, got 0"},
+      {"key of another law",
+       pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "norton_hoff", "mu": 0.2}}])"),
+       "contact.pairs[0].friction: key 'mu' belongs to law 'coulomb' (the law here is "
+       "'norton_hoff')"},
+      {"parameter of a frictionless pair",
+       [](json& j) { j["contact"] = {{"defaults", {{"friction", {{"mu_static", 0.2}}}}}}; },
+       "contact.defaults.friction: key 'mu_static' belongs to law 'norton_hoff' (the law here is "
+       "'frictionless')"},
+      {"unknown friction key",
+       pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "coulomb", "mu": 0.1, "muu": 0}}])"),
+       "contact.pairs[0].friction: unknown key 'muu' (did you mean 'mu'?)"},
+      {"shrink_factor 0.7", pairs(R"([{"bodies": ["block", "punch"], "shrink_factor": 0.7}])"),
+       "contact.pairs[0].shrink_factor: must be in (0, 0.5], got 0.7"},
+      {"reach_alpha 1", [](json& j) { j["contact"] = {{"defaults", {{"reach_alpha", 1}}}}; },
+       "contact.defaults.reach_alpha: must be > 1, got 1"},
+      {"negative reference gap", pairs(R"([{"bodies": ["block", "punch"], "reference_gap": -1}])"),
+       "contact.pairs[0].reference_gap: must be >= 0, got -1"},
+      {"zero normal penalty", [](json& j) { j["contact"] = {{"defaults", {{"normal_penalty", 0}}}}; },
+       "contact.defaults.normal_penalty: must be > 0, got 0"},
+      {"unknown key in defaults",
+       [](json& j) { j["contact"] = {{"defaults", {{"normal_penalt", 1e5}}}}; },
+       "contact.defaults: unknown key 'normal_penalt' (did you mean 'normal_penalty'?)"},
+      {"unknown key in contact", [](json& j) { j["contact"] = {{"pair", json::array()}}; },
+       "contact: unknown key 'pair' (did you mean 'pairs'?)"},
+      {"tool name clashing with a body", [](json& j) { j["tools"][1]["name"] = "block"; },
+       "tools[1].name: 'block' is already the name of bodies[0]; body and tool names must all be "
+       "different"},
+      {"duplicate tool name", [](json& j) { j["tools"][1]["name"] = "punch"; },
+       "tools[1].name: duplicate tool name 'punch' (also tools[0])"},
+      {"motion displacement without table", [](json& j) { j["tools"][0]["motion"].erase("table"); },
+       "tools[0].motion.table: required for motion type 'displacement' (rows [t, ux, uy])"},
+      {"motion velocity without table", [](json& j) { j["tools"][1]["motion"] = {{"type", "velocity"}}; },
+       "tools[1].motion.table: required for motion type 'velocity' (rows [t, vx, vy])"},
+      {"table with 2 columns",
+       [](json& j) { j["tools"][0]["motion"]["table"] = json::parse("[[0, 0], [1, -2]]"); },
+       "tools[0].motion.table[0]: expected 3 numbers [t, ux, uy], got 2"},
+      {"table time not increasing",
+       [](json& j) { j["tools"][0]["motion"]["table"] = json::parse("[[1, 0, 0], [0.5, 0, -2]]"); },
+       "tools[0].motion.table[1]: time must increase from row to row: t = 0.5 follows t = 1"},
+      {"fixed tool with a table",
+       [](json& j) { j["tools"][1]["motion"] = json::parse(R"({"table": [[0, 0, 0]]})"); },
+       "tools[1].motion.table: motion type 'fixed' takes no table"},
+      {"fixed tool with a rotation",
+       [](json& j) {
+         j["tools"][1]["motion"] = json::parse(R"({"rotation": {"center": [0, 0], "table": [[0, 0]]}})");
+       },
+       "tools[1].motion.rotation: a 'fixed' tool does not move"},
+      {"bad motion type", [](json& j) { j["tools"][0]["motion"]["type"] = "displacment"; },
+       "tools[0].motion.type: must be one of fixed, displacement, velocity; got 'displacment' (did "
+       "you mean 'displacement'?)"},
+      {"rotation without table",
+       [](json& j) { j["tools"][0]["motion"]["rotation"] = {{"center", {10, 12}}}; },
+       "tools[0].motion.rotation.table: required value is missing"},
+      {"rotation table with 2 columns",
+       [](json& j) {
+         j["tools"][0]["motion"]["rotation"] =
+             json::parse(R"({"center": [10, 12], "table": [[0, 0, 0]]})");
+       },
+       "tools[0].motion.rotation.table[0]: expected 2 numbers [t, angle], got 3"},
+      {"unknown tool key", [](json& j) { j["tools"][0]["outlines"] = json::array(); },
+       "tools[0]: unknown key 'outlines' (did you mean 'outline'?)"},
+      {"selection of a tool",
+       [](json& j) {
+         j["boundary_conditions"] = json::parse(R"([{"select": {"body": "punch"}}])");
+       },
+       "boundary_conditions[0].select.body: no body named 'punch' (defined: block); 'punch' is a "
+       "tool, and selections pick particles of bodies only"},
+  };
+  for (const BadCase& bc : cases) {
+    SCOPED_TRACE(bc.name);
+    json j = with_tools();
     bc.edit(j);
     const std::string& expected = bc.message_start;
     const std::string msg = error_of(j);

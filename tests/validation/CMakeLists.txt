@@ -1,5 +1,6 @@
 # Validation tests: each compares computed numbers with analytic or published references.
 foreach(case fem_patch lame_cylinder cantilever self_weight_column large_rotation newmark_energy
-             bossak_dissipation remesh_invariance smoothing_two_zones)
+             bossak_dissipation remesh_invariance smoothing_two_zones
+             contact_patch)
   pfem_validation_test(${case} ${case}.cpp)
 endforeach()

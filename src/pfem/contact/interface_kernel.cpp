@@ -27,7 +27,9 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
   r.eps_n = el.gap0 / el.hc + bN.dot(du);
   const double eps_t = bT.dot(du);
   r.slip = 2 * el.hc * eps_t;
-  if (r.eps_n >= 0) return r;  // open: no force, no stiffness (contact released)
+  // Open gap: no force, no stiffness (contact released). A closed gap (eps_N = 0 exactly, bodies
+  // just touching) keeps its stiffness, so that touching bodies are held in a quasi-static run.
+  if (r.eps_n > 0) return r;
   r.active = true;
   const double KN = pair.normal_penalty;
   r.sigma_n = KN * r.eps_n;

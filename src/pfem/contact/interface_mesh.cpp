@@ -103,6 +103,37 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
   }
   const std::vector<Triangle> tris = constrained_delaunay(pts, segments);
 
+  // Oriented boundary neighbours of every node (incoming and outgoing edge).
+  std::unordered_map<int32_t, std::array<int32_t, 2>> prev_next;
+  for (const auto& e : all_edges) {
+    prev_next.try_emplace(e[0], std::array<int32_t, 2>{-1, -1}).first->second[1] = e[1];
+    prev_next.try_emplace(e[1], std::array<int32_t, 2>{-1, -1}).first->second[0] = e[0];
+  }
+  std::unordered_map<uint64_t, char> made;  // (apex, base start) of the elements made so far
+  // Makes the element (apex p, base q1->q2) if its projection falls on the (extended) base.
+  auto make = [&](int32_t p, int32_t q1, int32_t q2, int32_t pair, bool redirected) {
+    InterfaceElement el;
+    el.p = p, el.q1 = q1, el.q2 = q2, el.pair = pair;
+    const Vec2 d = X[q2] - X[q1];
+    el.hc = d.norm();
+    if (!(el.hc > 0)) return false;
+    el.tangent = d / el.hc;
+    el.normal = Vec2(el.tangent.y(), -el.tangent.x());
+    el.xi = (X[p] - X[q1]).dot(el.tangent) / el.hc;
+    if (el.xi < -in.projection_margin || el.xi > 1 + in.projection_margin) return false;
+    // A redirected link must join two facing surfaces (opposed normals) across a small gap.
+    if (redirected && (normal[p].dot(el.normal) > -0.5 ||
+                       std::abs((X[p] - X[q1]).dot(el.normal)) > 0.5 * H[p]))
+      return false;
+    if (!made.emplace(edge_key(p, q1), 1).second) return true;  // already there
+    el.gap0 = (X[p] - X[q1]).dot(el.normal) - pairs[pair].reference_gap;
+    const double r_proj = (X[q1] + el.xi * d).x();
+    el.weight = 0.5 * el.hc * el.hc *
+                (in.analysis == AnalysisType::Axisymmetric ? 2 * M_PI * r_proj : in.thickness);
+    out.push_back(el);
+    return true;
+  };
+
   for (const Triangle& t : tris) {
     // A gap triangle holds a boundary edge reversed: the owner's material is on the other side.
     for (int k = 0; k < 3; ++k) {
@@ -123,26 +154,19 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
         ++st.rejected_reach;
         continue;
       }
-      InterfaceElement el;
-      el.p = w;
-      el.q1 = v;
-      el.q2 = u;
-      el.pair = pair;
-      const Vec2 d = X[u] - X[v];
-      el.hc = d.norm();
-      if (!(el.hc > 0)) continue;
-      el.tangent = d / el.hc;
-      el.normal = Vec2(el.tangent.y(), -el.tangent.x());
-      el.xi = (X[w] - X[v]).dot(el.tangent) / el.hc;
-      if (el.xi < -in.projection_margin || el.xi > 1 + in.projection_margin) {
-        ++st.rejected_projection;
-        continue;
-      }
-      el.gap0 = (X[w] - X[v]).dot(el.normal) - pairs[pair].reference_gap;
-      const double r_proj = (X[v] + el.xi * d).x();
-      el.weight = 0.5 * el.hc * el.hc *
-                  (in.analysis == AnalysisType::Axisymmetric ? 2 * M_PI * r_proj : in.thickness);
-      out.push_back(el);
+      if (make(w, v, u, pair, false)) continue;
+      // App. II.B: the apex projects outside the base (a coarse node facing a fine segment far
+      // from it). Rather than leave the base's nodes unsupported, link each of them to the
+      // segment next to w on w's boundary that it faces.
+      bool linked = false;
+      auto it = prev_next.find(w);
+      if (it != prev_next.end())
+        for (int32_t c_node : {u, v}) {
+          const auto& pn = it->second;
+          if (pn[0] >= 0) linked |= make(c_node, pn[0], w, pair, true);
+          if (pn[1] >= 0) linked |= make(c_node, w, pn[1], pair, true);
+        }
+      if (!linked) ++st.rejected_projection;
     }
   }
   st.elements = out.size();

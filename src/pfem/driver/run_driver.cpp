@@ -43,11 +43,7 @@ double nodal_quantity(const Simulation& sim, const std::string& q, int32_t i) {
   if (q == "boundary") return P.on_boundary[i];
   if (q == "mass") return P.mass[i];
   if (q == "h") return P.h[i];
-  if (q == "contact_pressure") {
-    // Compressive normal traction from the interface, positive in contact.
-    const Vec2& n = P.normal[i];
-    return std::max(0.0, -P.contact_traction[i].dot(n));
-  }
+  if (q == "contact_pressure") return P.contact_pressure[i];
   return std::nan("");
 }
 

@@ -176,6 +176,114 @@ TimeTable as_table(const json& v, const std::string& path, size_t ncols, const s
   return table;
 }
 
+// ---------------------------------------------------------------- tool outlines
+
+// Points [x, y] of a tool outline: a polyline (open) or a polygon closed implicitly (closed).
+// Consecutive points must differ; a closed outline must not repeat its first point at the end.
+std::vector<Vec2> as_outline(const json& v, const std::string& path, bool closed) {
+  if (!v.is_array()) fail(path, "expected an array of [x, y] points, " + got(v));
+  const size_t need = closed ? 3 : 2;
+  if (v.size() < need)
+    fail(path, std::string(closed ? "a closed outline" : "an open outline") + " needs at least " +
+                   std::to_string(need) + " points, got " + std::to_string(v.size()) +
+                   (closed && v.size() == 2 ? " (set \"closed\": false for a single segment)" : ""));
+  std::vector<Vec2> pts;
+  for (size_t i = 0; i < v.size(); ++i) {
+    pts.push_back(as_point(v[i], index(path, i)));
+    if (i > 0 && pts[i] == pts[i - 1])
+      fail(index(path, i), "same point as " + index("outline", i - 1) + " (zero-length edge)");
+  }
+  if (closed && pts.back() == pts.front())
+    fail(index(path, pts.size() - 1),
+         "repeats the first point; a closed outline is closed implicitly, leave the last point out");
+  return pts;
+}
+
+// Twice the signed area (> 0: counter-clockwise).
+double twice_signed_area(const std::vector<Vec2>& p) {
+  double a = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Vec2& q = p[i];
+    const Vec2& r = p[(i + 1) % p.size()];
+    a += q.x() * r.y() - r.x() * q.y();
+  }
+  return a;
+}
+
+// Orientation of c relative to the line a->b: +1 left, -1 right, 0 on it (within `eps`).
+int orientation(const Vec2& a, const Vec2& b, const Vec2& c, double eps) {
+  const double d = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+  return d > eps ? 1 : (d < -eps ? -1 : 0);
+}
+
+// c (collinear with a-b) lies within the segment's bounding box.
+bool within(const Vec2& a, const Vec2& b, const Vec2& c, double tol) {
+  return c.x() >= std::min(a.x(), b.x()) - tol && c.x() <= std::max(a.x(), b.x()) + tol &&
+         c.y() >= std::min(a.y(), b.y()) - tol && c.y() <= std::max(a.y(), b.y()) + tol;
+}
+
+bool segments_meet(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2, double eps,
+                   double tol) {
+  const int d1 = orientation(q1, q2, p1, eps), d2 = orientation(q1, q2, p2, eps);
+  const int d3 = orientation(p1, p2, q1, eps), d4 = orientation(p1, p2, q2, eps);
+  if (d1 * d2 < 0 && d3 * d4 < 0) return true;  // proper crossing
+  return (d1 == 0 && within(q1, q2, p1, tol)) || (d2 == 0 && within(q1, q2, p2, tol)) ||
+         (d3 == 0 && within(p1, p2, q1, tol)) || (d4 == 0 && within(p1, p2, q2, tol));
+}
+
+// Rejects a closed outline whose edges cross, touch or fold back onto each other, then one that
+// encloses no area or runs clockwise.
+void check_closed_outline(const std::vector<Vec2>& p, const std::string& path) {
+  const size_t n = p.size();
+  Vec2 lo = p[0], hi = p[0];
+  for (const Vec2& q : p) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+  const double size = (hi - lo).norm();
+  const double eps = 1e-12 * size * size, tol = 1e-12 * size;
+  auto edge = [&](size_t i) {
+    return "edge " + std::to_string(i) + "-" + std::to_string((i + 1) % n);
+  };
+  for (size_t i = 0; i < n; ++i) {
+    // adjacent edge i+1 folding back along edge i (a zero-angle spike)
+    const Vec2 &a = p[i], &b = p[(i + 1) % n], &c = p[(i + 2) % n];
+    if (orientation(a, b, c, eps) == 0 && (b - a).dot(c - b) < 0)
+      fail(path, "closed outline intersects itself: " + edge((i + 1) % n) + " folds back onto " +
+                     edge(i));
+    for (size_t j = i + 2; j < n; ++j) {
+      if (i == 0 && j == n - 1) continue;  // adjacent through point 0
+      if (segments_meet(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n], eps, tol))
+        fail(path, "closed outline intersects itself: " + edge(i) + " meets " + edge(j) +
+                       " (points are numbered from 0)");
+    }
+  }
+  const double area2 = twice_signed_area(p);
+  if (std::fabs(area2) <= eps) fail(path, "closed outline encloses no area");
+  if (area2 < 0)
+    fail(path, "closed outline is clockwise; list the vertices counter-clockwise (tool material "
+               "on the left)");
+}
+
+// Side of x relative to an open polyline, judged at its nearest point: +1 left (the tool's
+// material side), -1 right, 0 undecided (on the line, or nearest to an end point).
+int side_of_polyline(const Vec2& x, const std::vector<Vec2>& p) {
+  double best = kInf, best_s = 0;
+  size_t best_i = 0;
+  for (size_t i = 0; i + 1 < p.size(); ++i) {
+    const Vec2 d = p[i + 1] - p[i];
+    const double s = std::clamp((x - p[i]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+    const double dist = (p[i] + s * d - x).norm();
+    if (dist < best) best = dist, best_i = i, best_s = s;
+  }
+  auto sign = [](double v) { return v > 0 ? 1 : (v < 0 ? -1 : 0); };
+  auto cross = [](const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); };
+  if (best_s > 0 && best_s < 1) return sign(cross(p[best_i + 1] - p[best_i], x - p[best_i]));
+  const size_t v = best_s <= 0 ? best_i : best_i + 1;
+  if (v == 0 || v + 1 == p.size()) return 0;
+  // Nearest to an interior vertex: x is in the outer wedge of the corner, which is on the right
+  // of a left turn and on the left of a right turn.
+  const int turn = sign(cross(p[v] - p[v - 1], p[v + 1] - p[v]));
+  return turn != 0 ? -turn : sign(cross(p[v + 1] - p[v], x - p[v]));
+}
+
 // ---------------------------------------------------------------- ranges
 
 struct Range {
@@ -228,6 +336,8 @@ class Node {
     return it == j_->end() ? nullptr : &*it;
   }
   bool has(const std::string& key) { return find(key) != nullptr; }
+  // Whether `key` is present, without registering it as allowed.
+  bool given(const std::string& key) const { return j_->find(key) != j_->end(); }
   const json& need(const std::string& key) {
     if (const json* v = find(key)) return *v;
     std::string hint;
@@ -369,6 +479,7 @@ class Node {
 struct Context {
   std::filesystem::path folder;          // of the case file, for relative msh paths
   std::vector<std::string> body_names;
+  std::vector<std::string> tool_names;
 };
 
 void parse_analysis(Node n, CaseConfig& c) {
@@ -527,14 +638,204 @@ void parse_bodies(Node& root, CaseConfig& c, Context& ctx) {
   }
 }
 
+// ---- tools
+
+void parse_tool_motion(Node n, ToolConfig& t) {
+  t.motion = n.choice_or("type", "fixed", {"fixed", "displacement", "velocity"});
+  if (t.motion == "fixed") {
+    if (n.given("table")) fail(n.at("table"), "motion type 'fixed' takes no table");
+    if (n.given("rotation"))
+      fail(n.at("rotation"), "a 'fixed' tool does not move; use type 'displacement' with the "
+                             "table [[0, 0, 0]] to rotate it in place");
+  } else {
+    const std::string cols = t.motion == "displacement" ? "ux, uy" : "vx, vy";
+    if (!n.has("table"))
+      fail(n.at("table"), "required for motion type '" + t.motion + "' (rows [t, " + cols + "])");
+    t.table = as_table(n.need("table"), n.at("table"), 2, cols);
+    n.echo("table", n.need("table"));
+    if (n.has("rotation")) {
+      Node r = n.need_child("rotation");
+      t.rotation_center = r.point("center");
+      t.rotation = as_table(r.need("table"), r.at("table"), 1, "angle");
+      r.echo("table", r.need("table"));
+      r.finish();
+    }
+  }
+  n.finish();
+}
+
+void parse_tools(Node& root, CaseConfig& c, Context& ctx) {
+  for (Node& n : root.items("tools", false)) {
+    ToolConfig t;
+    t.json_path = n.path();
+    t.name = n.text("name");
+    const auto body = std::find(ctx.body_names.begin(), ctx.body_names.end(), t.name);
+    if (body != ctx.body_names.end())
+      fail(n.at("name"), "'" + t.name + "' is already the name of bodies[" +
+                             std::to_string(body - ctx.body_names.begin()) +
+                             "]; body and tool names must all be different");
+    const auto dup = std::find(ctx.tool_names.begin(), ctx.tool_names.end(), t.name);
+    if (dup != ctx.tool_names.end())
+      fail(n.at("name"), "duplicate tool name '" + t.name + "' (also tools[" +
+                             std::to_string(dup - ctx.tool_names.begin()) + "])");
+    t.closed = n.flag_or("closed", true);
+    t.outline = as_outline(n.need("outline"), n.at("outline"), t.closed);
+    if (t.closed) check_closed_outline(t.outline, n.at("outline"));
+    n.echo("outline", n.need("outline"));
+    t.spacing = n.number("spacing", gt(0));
+    parse_tool_motion(n.child("motion"), t);
+    n.finish();
+    ctx.tool_names.push_back(t.name);
+    c.tools.push_back(std::move(t));
+  }
+}
+
+// ---- contact
+
+const std::vector<std::string> kFrictionLaws = {"frictionless", "coulomb", "norton_hoff"};
+const std::vector<std::string> kCoulombKeys = {"mu"};
+const std::vector<std::string> kNortonHoffKeys = {
+    "mu_static", "mu_dynamic", "velocity_scale", "exponent", "velocity_regularisation",
+    "density_sensitivity", "reference_relative_density"};
+
+// `base` is the friction in effect when this object is absent (the contact defaults, or the
+// built-in law for the defaults themselves). Parameters not given keep base's values when the
+// law is the same; with another law they start from the built-in values, and the coefficients
+// (mu; mu_static, mu_dynamic) must be given.
+FrictionConfig parse_friction(Node n, const FrictionConfig& base) {
+  const std::string law = n.choice_or("law", base.law, kFrictionLaws);
+  const bool inherit = law == base.law;
+  FrictionConfig f = inherit ? base : FrictionConfig{};
+  f.law = law;
+  // A parameter of another law is a likely mix-up of laws: say so before asking for this law's.
+  for (const auto& [other, keys] : {std::pair{std::string("coulomb"), &kCoulombKeys},
+                                    std::pair{std::string("norton_hoff"), &kNortonHoffKeys}})
+    if (other != law)
+      for (const std::string& key : *keys)
+        if (n.given(key))
+          fail(n.path(), "key '" + key + "' belongs to law '" + other + "' (the law here is '" +
+                             law + "')");
+  auto coefficient = [&](const std::string& key, double inherited) {
+    return inherit ? n.number_or(key, inherited, ge(0)) : n.number(key, ge(0));
+  };
+  if (law == "coulomb") {
+    f.mu = coefficient("mu", base.mu);
+  } else if (law == "norton_hoff") {
+    f.mu_static = coefficient("mu_static", base.mu_static);
+    f.mu_dynamic = coefficient("mu_dynamic", base.mu_dynamic);
+    f.velocity_scale = n.number_or("velocity_scale", f.velocity_scale, gt(0));
+    f.exponent = n.number_or("exponent", f.exponent, interval(0, 1, false, false));
+    f.velocity_regularisation =
+        n.number_or("velocity_regularisation", f.velocity_regularisation, gt(0));
+    f.density_sensitivity = n.number_or("density_sensitivity", f.density_sensitivity, ge(0));
+    f.reference_relative_density = n.number_or("reference_relative_density",
+                                               f.reference_relative_density,
+                                               interval(0, 1, false, false));
+  }
+  n.finish();
+  return f;
+}
+
+// The options shared by contact.defaults and every pair; absent ones keep base's values.
+void parse_pair_options(Node& n, const ContactPairConfig& base, ContactPairConfig& p) {
+  p.normal_penalty = n.number_or("normal_penalty", base.normal_penalty, gt(0));
+  p.tangent_penalty = n.number_or("tangent_penalty", base.tangent_penalty, gt(0));
+  p.shrink_factor = n.number_or("shrink_factor", base.shrink_factor, interval(0, 0.5, true, false));
+  p.reach_alpha = n.number_or("reach_alpha", base.reach_alpha, gt(1));
+  p.reference_gap = n.number_or("reference_gap", base.reference_gap, ge(0));
+  p.friction = parse_friction(n.child("friction"), base.friction);
+}
+
+void parse_contact(Node n, CaseConfig& c, const Context& ctx) {
+  ContactPairConfig defaults;
+  {
+    Node d = n.child("defaults");
+    parse_pair_options(d, ContactPairConfig{}, defaults);
+    d.finish();
+  }
+  // Contact entities: bodies first, then tools.
+  std::vector<std::string> names = ctx.body_names;
+  names.insert(names.end(), ctx.tool_names.begin(), ctx.tool_names.end());
+  const int nbodies = static_cast<int>(ctx.body_names.size());
+  auto is_tool = [&](int k) { return k >= nbodies; };
+
+  for (Node& p : n.items("pairs", false)) {
+    ContactPairConfig pair;
+    pair.json_path = p.path();
+    const std::string bp = p.at("bodies");
+    const json& b = p.need("bodies");
+    if (!b.is_array() || b.size() != 2)
+      fail(bp, "expected two names [a, b] (bodies or tools; [a, a] for self-contact), got " + b.dump());
+    int k[2];
+    for (size_t i = 0; i < 2; ++i) {
+      const std::string name = as_string(b[i], index(bp, i));
+      const auto it = std::find(names.begin(), names.end(), name);
+      if (it == names.end())
+        fail(index(bp, i), "no body or tool named '" + name + "' (bodies: " + list(ctx.body_names) +
+                               "; tools: " + (ctx.tool_names.empty() ? "none" : list(ctx.tool_names)) +
+                               ")" + suggestion(name, names));
+      k[i] = static_cast<int>(it - names.begin());
+    }
+    if (k[0] == k[1] && is_tool(k[0]))
+      fail(bp, "tool '" + names[k[0]] + "' cannot be in contact with itself (self-contact is for "
+               "deformable bodies)");
+    if (is_tool(k[0]) && is_tool(k[1]))
+      fail(bp, "'" + names[k[0]] + "' and '" + names[k[1]] + "' are both tools; two rigid tools "
+               "cannot form a contact pair");
+    if (is_tool(k[0])) std::swap(k[0], k[1]);  // the body first, the tool second
+    for (const ContactPairConfig& q : c.contacts)
+      if ((q.a_index == k[0] && q.b_index == k[1]) || (q.a_index == k[1] && q.b_index == k[0]))
+        fail(bp, "the pair (" + names[k[0]] + ", " + names[k[1]] + ") is already defined in " +
+                     q.json_path);
+    pair.a_index = k[0], pair.b_index = k[1];
+    pair.a = names[k[0]], pair.b = names[k[1]];
+    p.echo("bodies", {pair.a, pair.b});
+    parse_pair_options(p, defaults, pair);
+    p.finish();
+    c.contacts.push_back(std::move(pair));
+  }
+  n.finish();
+
+  // An open tool with a whole body on its material side is most likely drawn the wrong way round.
+  for (const ContactPairConfig& q : c.contacts) {
+    if (!is_tool(q.b_index)) continue;
+    const ToolConfig& tool = c.tools[size_t(q.b_index - nbodies)];
+    const BodyConfig& body = c.bodies[size_t(q.a_index)];
+    if (tool.closed || body.geometry.outline.empty()) continue;
+    int material = 0, other = 0;
+    for (const Vec2& x : body.geometry.outline) {
+      const int side = side_of_polyline(x, tool.outline);
+      material += side > 0, other += side < 0;
+    }
+    if (material > 0 && other == 0)
+      c.warnings.push_back(tool.json_path + ".outline: body '" + body.name +
+                           "' lies on the tool's material side (left of the outline as given); "
+                           "reverse the order of the points if the tool is meant to be on the "
+                           "other side");
+  }
+  for (size_t t = 0; t < c.tools.size(); ++t) {
+    const int k = nbodies + static_cast<int>(t);
+    const bool used = std::any_of(c.contacts.begin(), c.contacts.end(),
+                                  [&](const ContactPairConfig& q) { return q.b_index == k; });
+    if (!used)
+      c.warnings.push_back(c.tools[t].json_path + ": tool '" + c.tools[t].name +
+                           "' is in no contact pair, so nothing touches it");
+  }
+}
+
 Selection parse_selection(Node& parent, const std::string& key, const Context& ctx) {
   Node n = parent.need_child(key);
   Selection s;
   s.json_path = n.path();
   s.body = n.opt_text("body");
-  if (s.body && std::find(ctx.body_names.begin(), ctx.body_names.end(), *s.body) == ctx.body_names.end())
+  if (s.body && std::find(ctx.body_names.begin(), ctx.body_names.end(), *s.body) == ctx.body_names.end()) {
+    const bool tool =
+        std::find(ctx.tool_names.begin(), ctx.tool_names.end(), *s.body) != ctx.tool_names.end();
     fail(n.at("body"), "no body named '" + *s.body + "' (defined: " + list(ctx.body_names) + ")" +
-                           suggestion(*s.body, ctx.body_names));
+                           (tool ? "; '" + *s.body + "' is a tool, and selections pick particles "
+                                   "of bodies only (a tool moves by its 'motion')"
+                                 : suggestion(*s.body, ctx.body_names)));
+  }
   s.box = n.opt_fixed<4>("box", "[xmin, ymin, xmax, ymax]");
   if (s.box && ((*s.box)[0] > (*s.box)[2] || (*s.box)[1] > (*s.box)[3]))
     fail(n.at("box"), "needs xmin <= xmax and ymin <= ymax");
@@ -788,6 +1089,8 @@ CaseConfig parse_case(const nlohmann::json& j, const std::string& source_path) {
   parse_remeshing(root.child("remeshing"), c.remesh, c.warnings);
   parse_materials(root, c);
   parse_bodies(root, c, ctx);
+  parse_tools(root, c, ctx);
+  parse_contact(root.child("contact"), c, ctx);
   parse_boundary_conditions(root, c, ctx);
   parse_loads(root, c, ctx);
   parse_initial_conditions(root, c, ctx);

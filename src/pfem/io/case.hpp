@@ -138,8 +138,8 @@ struct PngConfig {
 
 // A rigid tool (punch, die wall, core rod, feed shoe, floor): a polyline or closed polygon
 // discretised into nodes at `spacing`, moved as a rigid body. The tool's material lies on the
-// LEFT of the outline as given (counter-clockwise polygons; a floor drawn left to right has the
-// material below it).
+// LEFT of the outline as given (counter-clockwise polygons; a floor with its material below
+// y = 0 is drawn from right to left).
 struct ToolConfig {
   std::string name;
   std::string json_path;

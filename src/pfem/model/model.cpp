@@ -19,6 +19,7 @@ void Particles::resize(std::size_t n) {
   h.resize(n, 0.0);
   body.resize(n, -1);
   contact_traction.resize(n, Vec2::Zero());
+  contact_pressure.resize(n, 0.0);
   state.resize(n, StateVec::Zero());
   on_boundary.resize(n, 0);
   is_free.resize(n, 0);

@@ -20,6 +20,7 @@ struct Particles {
   std::vector<double> h;     // local spacing from the last remesh
   std::vector<int32_t> body;        // contact entity: body index, or n_bodies + tool index
   std::vector<Vec2> contact_traction;  // traction on the particle's entity from the interface
+  std::vector<double> contact_pressure;  // mean normal contact pressure of its interface elements
   std::vector<StateVec> state;       // smoothed Gauss-point state (stress, density, internals)
   std::vector<uint8_t> on_boundary;  // from the last remesh
   std::vector<uint8_t> is_free;      // in no triangle at the last remesh

@@ -375,6 +375,7 @@ StepReport Simulation::advance(double dt) {
   interface_eps_prev_.assign(ni, 0.0);
   interface_sigma_t_new_.assign(ni, 0.0);
   interface_sigma_n_.assign(ni, 0.0);
+  interface_force_.assign(ni, Vec6::Zero());
   LinearSolver solver;
   solver.set_policy(config_.newton.linear_solver);
   gauss_new_.resize(ne);
@@ -472,6 +473,7 @@ StepReport Simulation::advance(double dt) {
       interface_eps_[k] = r.eps_n;
       interface_sigma_t_new_[k] = r.sigma_t;
       interface_sigma_n_[k] = r.sigma_n;
+      interface_force_[k] = r.force;
       if (it > 1) pen_change = std::max(pen_change, std::abs(r.eps_n - interface_eps_prev_[k]) *
                                                         el.hc / std::max(P.h[el.p], 1e-300));
       interface_eps_prev_[k] = r.eps_n;
@@ -580,8 +582,9 @@ StepReport Simulation::advance(double dt) {
   {
     // Traction on each particle's entity, weighted mean over its interface elements (the
     // contact state is rebuilt from the gaps every increment, so no increment is smoothed).
-    std::vector<double> wsum(n, 0.0);
+    std::vector<double> wsum(n, 0.0), normal_force(n, 0.0);
     std::fill(P.contact_traction.begin(), P.contact_traction.end(), Vec2::Zero());
+    std::fill(P.contact_pressure.begin(), P.contact_pressure.end(), 0.0);
     for (std::size_t k = 0; k < ni; ++k) {
       const InterfaceElement& el = interface_[k];
       const Vec2 on_base = interface_sigma_n_[k] * el.normal + interface_sigma_t_[k] * el.tangent;
@@ -590,9 +593,32 @@ StepReport Simulation::advance(double dt) {
       P.contact_traction[el.q2] += w * on_base;
       P.contact_traction[el.p] -= w * on_base;
       wsum[el.q1] += w, wsum[el.q2] += w, wsum[el.p] += w;
+      // Compressive normal force on each node (the apex is pushed along +N, the base along -N).
+      const Vec6& f = interface_force_[k];
+      normal_force[el.p] -= f.segment<2>(0).dot(el.normal);
+      normal_force[el.q1] += f.segment<2>(2).dot(el.normal);
+      normal_force[el.q2] += f.segment<2>(4).dot(el.normal);
     }
     for (std::size_t i = 0; i < n; ++i)
       if (wsum[i] > 0) P.contact_traction[i] /= wsum[i];
+    // Nodal contact pressure = normal contact force / tributary boundary area, counting the
+    // halves of the boundary edges whose two ends are both in contact.
+    std::vector<double> area(n, 0.0);
+    auto add_edges = [&](const std::vector<std::array<int32_t, 2>>& edges) {
+      for (const auto& e : edges) {
+        if (!(normal_force[e[0]] > 0 && normal_force[e[1]] > 0)) continue;
+        const double L = (P.x[e[1]] - P.x[e[0]]).norm();
+        const double w = type == AnalysisType::Axisymmetric
+                             ? 2 * M_PI * 0.5 * (P.x[e[0]].x() + P.x[e[1]].x())
+                             : model_.thickness;
+        area[e[0]] += 0.5 * L * w;
+        area[e[1]] += 0.5 * L * w;
+      }
+    };
+    for (const Body& b : model_.bodies) add_edges(b.boundary_edges);
+    for (const Tool& t : model_.tools) add_edges(t.edges);
+    for (std::size_t i = 0; i < n; ++i)
+      P.contact_pressure[i] = area[i] > 0 ? normal_force[i] / area[i] : 0.0;
   }
   const auto t_tr = Clock::now();
   std::vector<double> weights(ne);

@@ -102,6 +102,7 @@ class Simulation {
   ContactStats contact_stats_, contact_trial_;
   std::vector<double> interface_eps_, interface_eps_prev_, interface_sigma_t_new_,
       interface_sigma_n_;
+  std::vector<Vec6> interface_force_;
   double pen_change_ = 0;
   void build_interfaces();
   std::vector<Vec2> last_external_;   // external nodal forces of the last increment (work)
