@@ -20,7 +20,7 @@ find_package(fmt REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-pkg_check_modules(PLPLOT IMPORTED_TARGET plplot-c++)
+pkg_check_modules(PLPLOT IMPORTED_TARGET plplot)
 
 # SuiteSparse 5.x on Debian ships no CMake config: locate the libraries directly.
 find_path(SUITESPARSE_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)

@@ -4,6 +4,7 @@
 #include "pfem/io/case.hpp"
 #include "pfem/model/model.hpp"
 #include "pfem/solver/simulation.hpp"
+#include "plot_command.hpp"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -53,12 +54,16 @@ int main(int argc, char** argv) {
   auto* check = app.add_subcommand("check", "validate a case file and report the initial model");
   check->add_option("case", case_path, "case file (JSON)")->required();
 
+  pfem::cli::PlotCommandOptions plot_options;
+  auto* plot = pfem::cli::add_plot_subcommand(app, plot_options);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitInput;
   }
+  if (plot->parsed()) return pfem::cli::run_plot_command(plot_options);  // 0 or 2
 
   try {
     const pfem::CaseConfig config = pfem::load_case_file(case_path);

@@ -1,1 +1,1 @@
-target_sources(pfem PRIVATE case.cpp vtk_writer.cpp png_snapshot.cpp)
+target_sources(pfem PRIVATE case.cpp vtk_writer.cpp png_snapshot.cpp curve_plot.cpp)

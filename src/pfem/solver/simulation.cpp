@@ -530,9 +530,12 @@ StepReport Simulation::advance(double dt) {
     const bool res_ok = rel_res <= config_.newton.residual_tolerance || res < 1e-300;
     const bool du_ok = it > 1 && report.displacement <= config_.newton.displacement_tolerance &&
                        rel_res <= std::sqrt(config_.newton.residual_tolerance);
+    // A correction at round-off level means the residual is round-off too, even when every
+    // force is so small (free flight without loads) that its relative size looks large.
+    const bool roundoff = it > 1 && report.displacement <= 1e-13;
     // Third norm (Cuadros 3.9/3.12/3.14): the penetration must have settled, relative to h.
     const bool pen_ok = pen_change_ <= config_.newton.penetration_tolerance;
-    if (!linearised && (res_ok || du_ok || dofs.n_free == 0) && pen_ok) {
+    if (!linearised && (res_ok || du_ok || roundoff || dofs.n_free == 0) && pen_ok) {
       report.converged = true;
       break;
     }

@@ -64,8 +64,9 @@ class Simulation {
   // Reaction force (sum over its particles of the constrained components) of each Dirichlet
   // condition at the last converged increment.
   const std::vector<Vec2>& reactions() const { return reactions_; }
-  // Resultant contact force on each rigid tool at the last converged increment (N; axisymmetric:
-  // total over the circumference).
+  // Resultant contact force EXERTED BY each rigid tool on the bodies at the last converged
+  // increment (the force on the tool is its opposite), like the boundary-condition reactions
+  // (N; axisymmetric: total over the circumference).
   const std::vector<Vec2>& tool_forces() const { return tool_forces_; }
   const std::vector<InterfaceElement>& interface_elements() const { return interface_; }
   const ContactStats& contact_stats() const { return contact_stats_; }

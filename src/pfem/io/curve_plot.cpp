@@ -1,0 +1,803 @@
+// Curve plots with the PLplot C API (pngcairo device), and a small CSV reader.
+//
+// PLplot ends the process (plexit) on some errors and prompts on stdin when it cannot open its
+// output file, so everything that could go wrong is checked here before a stream is created:
+// the spec is validated and the output file is opened once by us. The axes are laid out by hand
+// (our own "nice" ticks and label strings) rather than by plbox's automatic labelling, which
+// lets us size the margins for the labels and choose a legend position that avoids the data.
+#include "pfem/io/curve_plot.hpp"
+
+#ifdef PFEM_HAVE_PLPLOT
+#include <plplot.h>
+#endif
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+
+namespace pfem {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Text helpers
+
+std::string escape_plplot(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    out += c;
+    if (c == '#') out += '#';
+  }
+  return out;
+}
+
+bool is_blank(char c) { return c == ' ' || c == '\t'; }
+
+std::string trim(const std::string& s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && (is_blank(s[b]) || s[b] == '\r')) ++b;
+  while (e > b && (is_blank(s[e - 1]) || s[e - 1] == '\r')) --e;
+  return s.substr(b, e - b);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation (before any PLplot call)
+
+const char* const kStyles[] = {"line", "points", "line+points"};
+
+bool valid_style(const std::string& s) {
+  return std::find(std::begin(kStyles), std::end(kStyles), s) != std::end(kStyles);
+}
+
+std::string curve_name(const PlotSpec& spec, std::size_t i) {
+  const auto& label = spec.curves[i].label;
+  return label.empty() ? fmt::format("curve {}", i + 1) : fmt::format("curve {} ('{}')", i + 1, label);
+}
+
+void validate(const std::string& path, const PlotSpec& spec) {
+  if (path.empty()) throw std::runtime_error("plot: empty output file name");
+  if (path == "-") throw std::runtime_error("plot: output must be a file, not '-'");
+  if (spec.width < 100 || spec.width > 10000 || spec.height < 100 || spec.height > 10000)
+    throw std::runtime_error(fmt::format("plot: size {}x{} pixels is outside 100..10000",
+                                         spec.width, spec.height));
+  if (spec.curves.empty()) throw std::runtime_error("plot: no curves to draw");
+  for (std::size_t i = 0; i < spec.curves.size(); ++i) {
+    const Curve& c = spec.curves[i];
+    if (c.x.size() != c.y.size())
+      throw std::runtime_error(fmt::format("plot: {} has {} x values but {} y values",
+                                           curve_name(spec, i), c.x.size(), c.y.size()));
+    if (c.x.empty()) throw std::runtime_error(fmt::format("plot: {} has no points", curve_name(spec, i)));
+    if (!valid_style(c.style))
+      throw std::runtime_error(fmt::format(
+          "plot: {} has style '{}' (expected line, points or line+points)", curve_name(spec, i),
+          c.style));
+    if (c.colour < -1)
+      throw std::runtime_error(fmt::format("plot: {} has colour {} (expected -1 or >= 0)",
+                                           curve_name(spec, i), c.colour));
+    for (std::size_t k = 0; k < c.x.size(); ++k) {
+      for (int axis = 0; axis < 2; ++axis) {
+        const double v = axis == 0 ? c.x[k] : c.y[k];
+        const char* name = axis == 0 ? "x" : "y";
+        if (!std::isfinite(v))
+          throw std::runtime_error(fmt::format("plot: {} point {}: {} = {} is not finite",
+                                               curve_name(spec, i), k + 1, name, v));
+        if ((axis == 0 ? spec.logx : spec.logy) && v <= 0)
+          throw std::runtime_error(fmt::format(
+              "plot: {} point {}: {} = {} cannot be shown on a logarithmic axis",
+              curve_name(spec, i), k + 1, name, v));
+      }
+    }
+  }
+  if (spec.range) {
+    const auto& r = *spec.range;
+    for (int axis = 0; axis < 2; ++axis) {
+      const double lo = r[2 * axis], hi = r[2 * axis + 1];
+      const char* name = axis == 0 ? "x" : "y";
+      const bool log = axis == 0 ? spec.logx : spec.logy;
+      for (double v : {lo, hi}) {
+        if (std::isinf(v))
+          throw std::runtime_error(fmt::format("plot: {} range limit {} is not finite", name, v));
+        if (log && !std::isnan(v) && v <= 0)
+          throw std::runtime_error(
+              fmt::format("plot: {} range limit {} is not positive (log axis)", name, v));
+      }
+      if (!std::isnan(lo) && !std::isnan(hi) && !(lo < hi))
+        throw std::runtime_error(fmt::format("plot: {} range [{}, {}] is empty", name, lo, hi));
+    }
+  }
+}
+
+#ifdef PFEM_HAVE_PLPLOT
+
+// ---------------------------------------------------------------------------------------------
+// Text measures
+
+// Estimated width of a PLplot string in units of the character height, a little on the wide side
+// (PLplot's own measure, plstrl, is not exported): escapes (#u, #d, ...) take no room, UTF-8
+// continuation bytes are not counted, super- and subscripts are smaller. The per-glyph widths
+// were measured on pngcairo renderings with the default sans font (DejaVu Sans).
+double text_width_chars(const std::string& s) {
+  double w = 0, scale = 1;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c == '#' && i + 1 < s.size() && s[i + 1] != '#') {
+      const char e = s[i + 1];
+      if (e == 'u' || e == 'd') scale = scale < 1 ? 1 : 0.7;
+      if (e == 'g') ++i;  // Greek letter: the next character is the letter itself
+      ++i;
+      continue;
+    }
+    if (c == '#') ++i;                 // "##" is one '#'
+    if ((c & 0xC0) == 0x80) continue;  // UTF-8 continuation byte
+    double g = 0.78;  // digits and most lower-case letters
+    if (c >= 'A' && c <= 'Z') g = 0.9;
+    if (c == 'm' || c == 'w' || c == 'M' || c == 'W') g = 1.22;
+    if (c == '.' || c == ',' || c == ':' || c == ';' || c == '\'' || c == '|') g = 0.38;
+    if (c == 'i' || c == 'l' || c == 'j') g = 0.34;
+    if (c == ' ') g = 0.4;
+    if (c == '-') g = 0.45;
+    if (c == 'f' || c == 't' || c == 'r' || c == '(' || c == ')' || c == '[' || c == ']') g = 0.5;
+    w += g * scale;
+  }
+  return 1.05 * w;
+}
+
+// How far (character heights) a string reaches beyond the baseline side of PLplot's reference
+// line (half the capital height) because of subscripts or descenders.
+double descent_chars(const std::string& s) {
+  bool descender = false;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '#' && i + 1 < s.size()) {
+      if (s[i + 1] == 'd') return 0.9;
+      ++i;
+      continue;
+    }
+    descender |= std::strchr("gjpqy|()[],;_", s[i]) != nullptr && s[i] != '\0';
+  }
+  return descender ? 0.35 : 0.0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Axis limits and ticks. Limits and tick positions are in plot coordinates: the value itself on
+// a linear axis, log10 of it on a logarithmic one.
+
+struct Tick {
+  double at;          // plot coordinate
+  std::string label;  // empty: minor tick
+};
+
+struct Axis {
+  bool log = false;
+  double lo = 0, hi = 1;
+  std::vector<Tick> ticks;  // major ticks carry a label, minor ones do not
+  std::string multiplier;   // "×10#u-3#d" when the labels are mantissas of a common power
+  double to_plot(double v) const { return log ? std::log10(v) : v; }
+};
+
+void choose_limits(Axis& axis, double data_lo, double data_hi, double fixed_lo, double fixed_hi) {
+  double lo = std::isnan(fixed_lo) ? axis.to_plot(data_lo) : axis.to_plot(fixed_lo);
+  double hi = std::isnan(fixed_hi) ? axis.to_plot(data_hi) : axis.to_plot(fixed_hi);
+  if (lo > hi) {  // one fixed end lies beyond the data: the automatic end is widened below
+    if (std::isnan(fixed_lo)) lo = hi;
+    else hi = lo;
+  }
+  if (hi - lo <= 1e-12 * std::max(std::abs(lo), std::abs(hi))) {
+    const double half = axis.log ? 0.5 : (lo == 0 ? 1.0 : 0.1 * std::abs(lo));
+    if (std::isnan(fixed_lo)) lo -= half;
+    if (std::isnan(fixed_hi)) hi += half;
+    if (hi - lo <= 0) hi = lo + 2 * half;
+  }
+  const double pad = 0.04 * (hi - lo);
+  if (std::isnan(fixed_lo)) lo -= pad;
+  if (std::isnan(fixed_hi)) hi += pad;
+  axis.lo = lo;
+  axis.hi = hi;
+}
+
+double nice_step(double raw) {
+  const double e = std::pow(10.0, std::floor(std::log10(raw)));
+  const double m = raw / e;
+  return (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10) * e;
+}
+
+int floor_log10(double v) { return static_cast<int>(std::floor(std::log10(v) + 1e-9)); }
+
+// v with as many decimals as a spacing of `step` needs; exact zero for |v| << step.
+std::string fixed_label(double v, double step) {
+  if (std::abs(v) < 1e-9 * step) return "0";
+  return fmt::format("{:.{}f}", v, std::max(0, -floor_log10(step)));
+}
+
+// Label of m * 10^k on a log axis (m = 1..9).
+std::string power_label(int m, int k) {
+  if (k >= -4 && k <= 5) return fixed_label(m * std::pow(10.0, k), std::pow(10.0, k));
+  return m == 1 ? fmt::format("10#u{}#d", k) : fmt::format("{}×10#u{}#d", m, k);
+}
+
+// Evenly spaced ticks (1-2-5 steps) over the values lo..hi. Very large or very small values are
+// labelled by their mantissas and the common power of ten goes to axis.multiplier.
+void linear_ticks(Axis& axis, double lo, double hi, int target, bool in_log) {
+  const double step = nice_step((hi - lo) / std::max(target, 2));
+  const double mant = step / std::pow(10.0, floor_log10(step));
+  const double minor = step / (std::abs(mant - 2) < 1e-6 ? 4 : 5);
+  const double mag = std::max(std::abs(lo), std::abs(hi));
+  const int e = mag >= 1e5 || mag < 1e-3 ? floor_log10(mag) : 0;
+  const double unit = std::pow(10.0, e);
+  if (e != 0) axis.multiplier = fmt::format("×10#u{}#d", e);
+  const double eps = 1e-9 * step;
+  for (double k = std::ceil((lo - eps) / minor); k * minor <= hi + eps; k += 1) {
+    const double v = k * minor;
+    if (in_log && !(v > 0)) continue;
+    const double ratio = v / step;
+    const bool major = std::abs(ratio - std::round(ratio)) < 1e-6;
+    axis.ticks.push_back({in_log ? std::log10(v) : v,
+                          major ? fixed_label(std::round(ratio) * step / unit, step / unit) : ""});
+  }
+}
+
+void log_ticks(Axis& axis, int target) {
+  const int klo = static_cast<int>(std::ceil(axis.lo - 1e-9));
+  const int khi = static_cast<int>(std::floor(axis.hi + 1e-9));
+  const int kbelow = static_cast<int>(std::floor(axis.lo));
+  auto inside = [&](double at) { return at >= axis.lo - 1e-12 && at <= axis.hi + 1e-12; };
+  if (khi - klo + 1 >= 3) {  // three or more powers of ten inside: label those
+    const int s = std::max(1, (khi - klo + target) / target);
+    const bool plain = klo >= -3 && khi <= 4;
+    for (int k = kbelow; k <= khi; ++k) {
+      if (k >= klo) {
+        const bool labelled = ((k % s) + s) % s == 0;
+        axis.ticks.push_back(
+            {double(k), !labelled ? "" : plain ? power_label(1, k) : fmt::format("10#u{}#d", k)});
+      }
+      if (s == 1)
+        for (int m = 2; m <= 9; ++m)
+          if (inside(k + std::log10(double(m)))) axis.ticks.push_back({k + std::log10(double(m)), ""});
+    }
+    return;
+  }
+  // Fewer: 1-2-5 or 1..9 times powers of ten, or evenly spaced values over a narrow range.
+  if (axis.hi - axis.lo < 0.5) {
+    linear_ticks(axis, std::pow(10.0, axis.lo), std::pow(10.0, axis.hi), target, true);
+    return;
+  }
+  for (const std::vector<int>& mantissas :
+       {std::vector<int>{1, 2, 5}, std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8, 9}}) {
+    std::vector<Tick> ticks;
+    for (int k = kbelow; k <= khi + 1; ++k)
+      for (int m = 1; m <= 9; ++m) {
+        const double at = k + std::log10(double(m));
+        if (!inside(at)) continue;
+        const bool labelled = std::find(mantissas.begin(), mantissas.end(), m) != mantissas.end();
+        ticks.push_back({at, labelled ? power_label(m, k) : ""});
+      }
+    const auto labels = std::count_if(ticks.begin(), ticks.end(), [](const Tick& t) { return !t.label.empty(); });
+    if (labels >= 3) {
+      axis.ticks = ticks;
+      return;
+    }
+  }
+  linear_ticks(axis, std::pow(10.0, axis.lo), std::pow(10.0, axis.hi), target, true);
+}
+
+void make_ticks(Axis& axis, int target) {
+  axis.ticks.clear();
+  axis.multiplier.clear();
+  if (axis.log) log_ticks(axis, target);
+  else linear_ticks(axis, axis.lo, axis.hi, target, false);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Colours (cmap0) and markers
+
+enum : int { kWhite = 0, kBlack = 1, kGrid = 2, kFrameGrey = 3, kFirstCurveColour = 4 };
+constexpr int kPalette[10][3] = {
+    {31, 119, 180}, {214, 39, 40},  {44, 160, 44},   {255, 127, 14}, {148, 103, 189},
+    {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
+const char* const kMarkers[] = {"●", "■", "▲", "◆", "▼", "○", "□", "△"};
+constexpr double kMarkerScale = 0.75;  // marker size relative to the default character height
+
+int colour_index(const Curve& c, std::size_t i) {
+  const int k = c.colour >= 0 ? c.colour : static_cast<int>(i);
+  return kFirstCurveColour + k % 10;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+std::mutex& plplot_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// Owns one PLplot stream for the duration of a plot and restores the caller's stream.
+class Stream {
+ public:
+  Stream() {
+    plgstrm(&previous_);
+    plmkstrm(&mine_);
+    if (mine_ < 0) throw std::runtime_error("plot: no free PLplot stream");
+  }
+  ~Stream() {
+    plsstrm(mine_);
+    plend1();
+    plsstrm(previous_);
+  }
+  Stream(const Stream&) = delete;
+  Stream& operator=(const Stream&) = delete;
+
+ private:
+  PLINT previous_ = 0, mine_ = -1;
+};
+
+struct Box {
+  double x0, y0, x1, y1;  // normalised viewport coordinates
+};
+
+void draw(const std::string& path, const PlotSpec& spec) {
+  // Axis limits from the data and the requested range.
+  Axis ax, ay;
+  ax.log = spec.logx;
+  ay.log = spec.logy;
+  double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
+  for (const Curve& c : spec.curves) {
+    for (double v : c.x) xmin = std::min(xmin, v), xmax = std::max(xmax, v);
+    for (double v : c.y) ymin = std::min(ymin, v), ymax = std::max(ymax, v);
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::array<double, 4> r = spec.range.value_or(std::array<double, 4>{nan, nan, nan, nan});
+  choose_limits(ax, xmin, xmax, r[0], r[1]);
+  choose_limits(ay, ymin, ymax, r[2], r[3]);
+
+  Stream stream;
+  plsdev("pngcairo");
+  plsfnam(path.c_str());
+  plspage(0, 0, spec.width, spec.height, 0, 0);
+  {
+    const int n = kFirstCurveColour + 10;
+    std::vector<PLINT> red(n), green(n), blue(n);
+    const int fixed[kFirstCurveColour][3] = {{255, 255, 255}, {0, 0, 0}, {222, 222, 222}, {150, 150, 150}};
+    for (int i = 0; i < n; ++i) {
+      const int* rgb = i < kFirstCurveColour ? fixed[i] : kPalette[i - kFirstCurveColour];
+      red[i] = rgb[0], green[i] = rgb[1], blue[i] = rgb[2];
+    }
+    plscmap0n(n);
+    plscmap0(red.data(), green.data(), blue.data(), n);
+  }
+  plinit();
+  pladv(0);
+
+  // Characters grow (and shrink, more slowly) with the picture; 1 suits 900 x 650.
+  const double text_scale =
+      std::clamp(std::sqrt(std::min(spec.width / 900.0, spec.height / 650.0)), 0.6, 3.0);
+  plschr(0, 1.05 * text_scale);
+  PLFLT def_ch = 0, ch = 0;  // character height, mm
+  plgchr(&def_ch, &ch);
+  PLFLT pxmin = 0, pxmax = 0, pymin = 0, pymax = 0;  // page, mm
+  plgspa(&pxmin, &pxmax, &pymin, &pymax);
+  const double page_w = pxmax - pxmin, page_h = pymax - pymin;
+
+  // Tick density: a labelled tick per ~9 character heights across, per ~5 up the axis.
+  auto x_target = [&](double vp_w_mm) { return std::max(3, static_cast<int>(vp_w_mm / (9 * ch))); };
+  auto y_target = [&](double vp_h_mm) { return std::max(3, static_cast<int>(vp_h_mm / (5 * ch))); };
+  make_ticks(ax, x_target(0.8 * page_w));
+  make_ticks(ay, y_target(0.75 * page_h));
+  // Axis labels, with the common power of ten of the tick labels if there is one.
+  auto axis_label = [](const std::string& label, const Axis& a) {
+    if (a.multiplier.empty()) return label;
+    return label.empty() ? a.multiplier : label + " (" + a.multiplier + ")";
+  };
+  const std::string xlabel = axis_label(spec.xlabel, ax), ylabel = axis_label(spec.ylabel, ay);
+
+  double max_ylabel = 0;  // widest y tick label, in character heights
+  for (const Tick& t : ay.ticks) max_ylabel = std::max(max_ylabel, text_width_chars(t.label));
+  double last_xlabel = 0;
+  for (const Tick& t : ax.ticks)
+    if (!t.label.empty()) last_xlabel = text_width_chars(t.label);
+
+  // Margins in character heights.
+  const bool has_title = !spec.title.empty();
+  const double ytick_disp = 0.8, ylabel_disp = ytick_disp + max_ylabel + 1.6 + descent_chars(ylabel);
+  const double m_left = ylabel.empty() ? ytick_disp + max_ylabel + 1.0 : ylabel_disp + 1.4;
+  const double m_right = std::max(2.0, 0.5 * last_xlabel + 1.0);
+  const double title_disp = 1.3 + 0.6 * descent_chars(spec.title);  // in title heights
+  const double m_top = has_title ? 1.25 * title_disp + 2.0 : 1.6;
+  const double xlabel_disp = 3.6;
+  const double m_bottom = xlabel.empty() ? 3.3 : xlabel_disp + 1.2 + descent_chars(xlabel);
+
+  // Legend entries and size (mm).
+  std::vector<std::size_t> listed;
+  for (std::size_t i = 0; i < spec.curves.size(); ++i)
+    if (!spec.curves[i].label.empty()) listed.push_back(i);
+  const double sample_mm = 16 * text_scale;  // length of the line sample in the legend
+  const double text_spacing = 1.9;
+  double max_text = 0;
+  for (std::size_t i : listed) max_text = std::max(max_text, text_width_chars(spec.curves[i].label));
+  const double entry_w_mm = sample_mm + (1.2 + max_text + 1.2) * ch;
+  const double entry_h_mm = text_spacing * ch;
+
+  auto set_viewport = [&](double bottom_extra_mm) {
+    plvpor(m_left * ch / page_w, 1 - m_right * ch / page_w,
+           (m_bottom * ch + bottom_extra_mm) / page_h, 1 - m_top * ch / page_h);
+    plwind(ax.lo, ax.hi, ay.lo, ay.hi);
+  };
+  auto viewport_mm = [&](double& w, double& h) {
+    PLFLT x0, x1, y0, y1;
+    plgvpd(&x0, &x1, &y0, &y1);
+    w = (x1 - x0) * page_w;
+    h = (y1 - y0) * page_h;
+  };
+
+  set_viewport(0);
+  double vp_w = 0, vp_h = 0;
+  viewport_mm(vp_w, vp_h);
+
+  // Pick the legend position: the inside spot covering the fewest samples of the curves.
+  struct Spot {
+    PLINT position;
+    Box box;
+  };
+  bool legend_inside = true;
+  PLINT legend_position = PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE;
+  int legend_columns = 1;
+  const double inset_x = 0.7 * ch / vp_w, inset_y = 0.7 * ch / vp_h;  // legend to frame gap
+  if (!listed.empty()) {
+    const double lw = (entry_w_mm + 0.6 * ch) / vp_w, lh = (listed.size() * entry_h_mm + 0.6 * ch) / vp_h;
+    const double cx = 0.5 - 0.5 * lw, ix = inset_x, iy = inset_y;
+    std::vector<Spot> spots = {
+        {PL_POSITION_TOP | PL_POSITION_RIGHT, {1 - ix - lw, 1 - iy - lh, 1 - ix, 1 - iy}},
+        {PL_POSITION_TOP | PL_POSITION_LEFT, {ix, 1 - iy - lh, ix + lw, 1 - iy}},
+        {PL_POSITION_BOTTOM | PL_POSITION_RIGHT, {1 - ix - lw, iy, 1 - ix, iy + lh}},
+        {PL_POSITION_BOTTOM | PL_POSITION_LEFT, {ix, iy, ix + lw, iy + lh}},
+        {PL_POSITION_TOP, {cx, 1 - iy - lh, cx + lw, 1 - iy}},
+        {PL_POSITION_BOTTOM, {cx, iy, cx + lw, iy + lh}},
+    };
+    // Samples of every curve (vertices, and points along the drawn segments) in [0,1]^2.
+    std::vector<std::array<double, 2>> samples;
+    for (const Curve& c : spec.curves) {
+      auto nx = [&](double v) { return (ax.to_plot(v) - ax.lo) / (ax.hi - ax.lo); };
+      auto ny = [&](double v) { return (ay.to_plot(v) - ay.lo) / (ay.hi - ay.lo); };
+      const bool line = c.style != "points";
+      for (std::size_t k = 0; k < c.x.size(); ++k) {
+        const double x1 = nx(c.x[k]), y1 = ny(c.y[k]);
+        samples.push_back({x1, y1});
+        if (line && k > 0) {
+          const double x0 = nx(c.x[k - 1]), y0 = ny(c.y[k - 1]);
+          const int n = std::clamp(static_cast<int>(std::hypot(x1 - x0, y1 - y0) / 0.005), 1, 400);
+          for (int s = 1; s < n; ++s) samples.push_back({x0 + (x1 - x0) * s / n, y0 + (y1 - y0) * s / n});
+        }
+      }
+    }
+    const double pad = 0.012;
+    std::size_t best = 0, best_count = std::numeric_limits<std::size_t>::max();
+    for (std::size_t s = 0; s < spots.size(); ++s) {
+      const Box& b = spots[s].box;
+      if (b.x0 < 0 || b.y0 < 0) continue;  // legend larger than the plot
+      std::size_t count = 0;
+      for (const auto& p : samples)
+        if (p[0] >= b.x0 - pad && p[0] <= b.x1 + pad && p[1] >= b.y0 - pad && p[1] <= b.y1 + pad) ++count;
+      if (count < best_count) best = s, best_count = count;
+    }
+    const int columns = std::clamp(static_cast<int>(vp_w / (entry_w_mm + ch)), 1, static_cast<int>(listed.size()));
+    const int rows = static_cast<int>((listed.size() + columns - 1) / columns);
+    const double below_mm = rows * entry_h_mm + 1.5 * ch;
+    if (best_count == 0 || below_mm > 0.45 * page_h) {
+      // A free spot inside, or (last resort, very many entries) the least crowded one.
+      legend_position = spots[best].position | PL_POSITION_INSIDE;
+    } else {
+      // Every spot is crowded: put the legend below the plot, in as many columns as fit.
+      legend_inside = false;
+      legend_columns = columns;
+      set_viewport(below_mm);
+      viewport_mm(vp_w, vp_h);
+    }
+  }
+
+  // Grid (major ticks), behind everything.
+  plcol0(kGrid);
+  plwidth(1.0 * text_scale);
+  for (const Tick& t : ax.ticks)
+    if (!t.label.empty() && t.at > ax.lo && t.at < ax.hi) pljoin(t.at, ay.lo, t.at, ay.hi);
+  for (const Tick& t : ay.ticks)
+    if (!t.label.empty() && t.at > ay.lo && t.at < ay.hi) pljoin(ax.lo, t.at, ax.hi, t.at);
+
+  // Curves: every line first, then every marker, so that markers stay visible.
+  const double line_width = 2.2 * text_scale;
+  std::vector<std::vector<PLFLT>> px(spec.curves.size()), py(spec.curves.size());
+  for (std::size_t i = 0; i < spec.curves.size(); ++i) {
+    const Curve& c = spec.curves[i];
+    for (std::size_t k = 0; k < c.x.size(); ++k) {
+      px[i].push_back(ax.to_plot(c.x[k]));
+      py[i].push_back(ay.to_plot(c.y[k]));
+    }
+  }
+  pllsty(1);
+  plwidth(line_width);
+  for (std::size_t i = 0; i < spec.curves.size(); ++i) {
+    if (spec.curves[i].style == "points" || px[i].size() < 2) continue;
+    plcol0(colour_index(spec.curves[i], i));
+    plline(static_cast<PLINT>(px[i].size()), px[i].data(), py[i].data());
+  }
+  plschr(0, kMarkerScale * text_scale);
+  for (std::size_t i = 0; i < spec.curves.size(); ++i) {
+    if (spec.curves[i].style == "line" && px[i].size() > 1) continue;  // a lone point is marked
+    plcol0(colour_index(spec.curves[i], i));
+    plstring(static_cast<PLINT>(px[i].size()), px[i].data(), py[i].data(), kMarkers[i % 8]);
+  }
+  plschr(0, 1.05 * text_scale);
+
+  // Frame and ticks (inward, on all four sides).
+  plcol0(kBlack);
+  plwidth(1.2 * text_scale);
+  pllsty(1);
+  plbox("bc", 0, 0, "bc", 0, 0);
+  const double major_mm = 0.9 * ch, minor_mm = 0.45 * ch;
+  const double wx = (ax.hi - ax.lo) / vp_w, wy = (ay.hi - ay.lo) / vp_h;  // world units per mm
+  for (const Tick& t : ax.ticks) {
+    if (t.at < ax.lo - 1e-12 || t.at > ax.hi + 1e-12) continue;
+    const double len = (t.label.empty() ? minor_mm : major_mm) * wy;
+    pljoin(t.at, ay.lo, t.at, ay.lo + len);
+    pljoin(t.at, ay.hi, t.at, ay.hi - len);
+  }
+  for (const Tick& t : ay.ticks) {
+    if (t.at < ay.lo - 1e-12 || t.at > ay.hi + 1e-12) continue;
+    const double len = (t.label.empty() ? minor_mm : major_mm) * wx;
+    pljoin(ax.lo, t.at, ax.lo + len, t.at);
+    pljoin(ax.hi, t.at, ax.hi - len, t.at);
+  }
+
+  // Tick labels; an x label that would touch the previous one is left out.
+  double prev_right = -1e300;
+  for (const Tick& t : ax.ticks) {
+    if (t.label.empty()) continue;
+    const double pos = (t.at - ax.lo) / (ax.hi - ax.lo);
+    const double half = 0.5 * text_width_chars(t.label) * ch / vp_w;
+    if (pos - half < prev_right + 0.8 * ch / vp_w) continue;
+    plmtex("b", 1.6, pos, 0.5, t.label.c_str());
+    prev_right = pos + half;
+  }
+  double prev_top = -1e300;
+  for (const Tick& t : ay.ticks) {
+    if (t.label.empty()) continue;
+    const double pos = (t.at - ay.lo) / (ay.hi - ay.lo);
+    if (pos - 0.5 * ch / vp_h < prev_top + 0.4 * ch / vp_h) continue;
+    plmtex("lv", ytick_disp, pos, 1.0, t.label.c_str());
+    prev_top = pos + 0.5 * ch / vp_h;
+  }
+
+  // Axis labels and title.
+  if (!xlabel.empty()) plmtex("b", xlabel_disp, 0.5, 0.5, xlabel.c_str());
+  if (!ylabel.empty()) plmtex("l", ylabel_disp, 0.5, 0.5, ylabel.c_str());
+  if (has_title) {  // centred on the plot; a long title is set smaller to stay on the page
+    const double room = vp_w + 2 * std::min(m_left, m_right) * ch - 2 * ch;
+    const double width = 1.25 * text_width_chars(spec.title) * ch;
+    plschr(0, 1.25 * text_scale * std::clamp(room / width, 0.6, 1.0));
+    plmtex("t", title_disp, 0.5, 0.5, spec.title.c_str());
+    plschr(0, 1.05 * text_scale);
+  }
+
+  // Legend.
+  if (!listed.empty()) {
+    const PLINT n = static_cast<PLINT>(listed.size());
+    std::vector<PLINT> opts(n), text_colours(n, kBlack), line_colours(n), line_styles(n, 1),
+        symbol_colours(n), symbol_numbers(n, 1), box_colours(n, 0), box_patterns(n, 0);
+    std::vector<PLFLT> line_widths(n, line_width), symbol_scales(n, kMarkerScale * text_scale), box_scales(n, 1),
+        box_widths(n, 1);
+    std::vector<const char*> texts(n), symbols(n);
+    for (PLINT j = 0; j < n; ++j) {
+      const std::size_t i = listed[j];
+      const Curve& c = spec.curves[i];
+      const bool lone = c.x.size() == 1;  // drawn as a marker whatever its style
+      opts[j] = (c.style != "points" && !lone ? PL_LEGEND_LINE : 0) |
+                (c.style != "line" || lone ? PL_LEGEND_SYMBOL : 0);
+      line_colours[j] = symbol_colours[j] = colour_index(c, i);
+      symbol_numbers[j] = opts[j] & PL_LEGEND_LINE ? 2 : 3;  // pllegend cannot centre just one
+      texts[j] = c.label.c_str();
+      symbols[j] = kMarkers[i % 8];
+    }
+    PLINT opt = PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX;
+    PLINT position = legend_position;
+    // Offsets from the chosen standard position (none sideways for a centred legend).
+    double lx = (position & (PL_POSITION_LEFT | PL_POSITION_RIGHT)) ? inset_x : 0.0, ly = inset_y;
+    PLINT rows = n, cols = 1;
+    if (!legend_inside) {
+      position = PL_POSITION_BOTTOM | PL_POSITION_OUTSIDE;
+      cols = legend_columns;
+      rows = (n + cols - 1) / cols;
+      opt = PL_LEGEND_ROW_MAJOR;
+      lx = 0;
+      ly = (m_bottom - 0.3) * ch / vp_h;
+    }
+    PLFLT w = 0, h = 0;
+    pllegend(&w, &h, opt, position, lx, ly, sample_mm / vp_w, kWhite, kFrameGrey, 1, rows, cols, n,
+             opts.data(), 1.0, 1.05 * text_scale, text_spacing, 0.0, text_colours.data(), texts.data(),
+             box_colours.data(), box_patterns.data(), box_scales.data(), box_widths.data(),
+             line_colours.data(), line_styles.data(), line_widths.data(), symbol_colours.data(),
+             symbol_scales.data(), symbol_numbers.data(), symbols.data());
+  }
+}
+
+#endif  // PFEM_HAVE_PLPLOT
+
+}  // namespace
+
+void write_curve_png(const std::string& path, const PlotSpec& spec) {
+  validate(path, spec);
+#ifndef PFEM_HAVE_PLPLOT
+  throw std::runtime_error("plot: pfem was built without PLplot (install libplplot-dev)");
+#else
+  {  // Open the file ourselves first: PLplot would prompt on stdin if it could not.
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    if (!f) throw std::runtime_error(fmt::format("plot: cannot write '{}': {}", path, std::strerror(errno)));
+    std::fclose(f);
+  }
+  {
+    std::lock_guard<std::mutex> lock(plplot_mutex());
+    draw(path, spec);
+  }
+  // pngcairo does not report write errors: check that a PNG arrived.
+  std::ifstream is(path, std::ios::binary);
+  char sig[8] = {};
+  if (!is.read(sig, 8) || std::memcmp(sig, "\x89PNG\r\n\x1a\n", 8) != 0)
+    throw std::runtime_error(fmt::format("plot: writing '{}' failed", path));
+#endif
+}
+
+// ---------------------------------------------------------------------------------------------
+// CSV
+
+std::size_t CsvTable::column_index(const std::string& name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return i;
+  std::string list;
+  for (const auto& c : columns)
+    list += (list.empty() ? "" : ", ") + (c.find(',') == std::string::npos ? c : '"' + c + '"');
+  throw InputError(fmt::format("{}: no column '{}' (columns: {})", path, name, list));
+}
+
+CsvTable read_csv_table(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  if (!is) throw InputError(fmt::format("{}: cannot open file: {}", path, std::strerror(errno)));
+  std::stringstream ss;
+  ss << is.rdbuf();
+  std::string text = ss.str();
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);  // UTF-8 byte-order mark
+
+  CsvTable table;
+  table.path = path;
+  std::vector<std::pair<int, std::vector<std::string>>> records;
+  const std::size_t n = text.size();
+  std::size_t i = 0;
+  int line = 1;
+  while (i < n) {
+    // Skip blank and comment lines.
+    std::size_t j = i;
+    while (j < n && (is_blank(text[j]) || text[j] == '\r')) ++j;
+    if (j == n) break;
+    if (text[j] == '\n' || text[j] == '#') {
+      while (j < n && text[j] != '\n') ++j;
+      i = j + 1;
+      ++line;
+      continue;
+    }
+    const int record_line = line;
+    std::vector<std::string> fields;
+    bool end_of_record = false;
+    while (!end_of_record) {
+      while (i < n && is_blank(text[i])) ++i;
+      std::string field;
+      if (i < n && text[i] == '"') {
+        ++i;
+        bool closed = false;
+        while (i < n) {
+          const char c = text[i++];
+          if (c == '"') {
+            if (i < n && text[i] == '"') {
+              field += '"';
+              ++i;
+            } else {
+              closed = true;
+              break;
+            }
+          } else {
+            if (c == '\n') ++line;
+            field += c;
+          }
+        }
+        if (!closed)
+          throw InputError(fmt::format("{}:{}: quoted field is not closed", path, record_line));
+        while (i < n && (is_blank(text[i]) || text[i] == '\r')) ++i;
+        if (i < n && text[i] != ',' && text[i] != '\n')
+          throw InputError(fmt::format("{}:{}: unexpected '{}' after a closing quote", path, line, text[i]));
+      } else {
+        const std::size_t start = i;
+        while (i < n && text[i] != ',' && text[i] != '\n') ++i;
+        field = trim(text.substr(start, i - start));
+      }
+      fields.push_back(std::move(field));
+      if (i >= n) {
+        end_of_record = true;
+      } else if (text[i] == ',') {
+        ++i;
+      } else {  // '\n'
+        ++i;
+        ++line;
+        end_of_record = true;
+      }
+    }
+    records.emplace_back(record_line, std::move(fields));
+  }
+  if (records.empty()) throw InputError(fmt::format("{}: empty file (a header row is expected)", path));
+
+  table.columns = records[0].second;
+  for (std::size_t c = 0; c < table.columns.size(); ++c) {
+    if (table.columns[c].empty())
+      throw InputError(fmt::format("{}:{}: column {} of the header has no name", path, records[0].first, c + 1));
+    for (std::size_t d = 0; d < c; ++d)
+      if (table.columns[d] == table.columns[c])
+        throw InputError(fmt::format("{}:{}: column '{}' appears twice in the header", path,
+                                     records[0].first, table.columns[c]));
+  }
+  for (std::size_t r = 1; r < records.size(); ++r) {
+    auto& [rline, fields] = records[r];
+    if (fields.size() != table.columns.size())
+      throw InputError(fmt::format("{}:{}: {} field(s), but the header has {} column(s)", path, rline,
+                                   fields.size(), table.columns.size()));
+    table.rows.push_back(std::move(fields));
+    table.line_of_row.push_back(rline);
+  }
+  return table;
+}
+
+namespace {
+
+// Parses a whole cell as a number; nullopt for an empty or NaN cell (missing value).
+std::optional<double> parse_cell(const CsvTable& t, std::size_t row, std::size_t col) {
+  const std::string cell = trim(t.rows[row][col]);
+  auto fail = [&](const char* why) {
+    return InputError(fmt::format("{}:{}: column '{}': '{}' {}", t.path, t.line_of_row[row],
+                                  t.columns[col], cell, why));
+  };
+  if (cell.empty()) return std::nullopt;
+  const char* b = cell.data();
+  const char* e = b + cell.size();
+  if (*b == '+') ++b;
+  double v = 0;
+  const auto res = std::from_chars(b, e, v);
+  if (res.ec == std::errc::result_out_of_range) throw fail("is out of the range of a double");
+  if (res.ec != std::errc() || res.ptr != e) throw fail("is not a number");
+  if (std::isnan(v)) return std::nullopt;
+  if (!std::isfinite(v)) throw fail("is not finite");
+  return v;
+}
+
+}  // namespace
+
+Curve curve_from_csv(const CsvTable& table, const std::string& xcol, const std::string& ycol,
+                     const std::string& label) {
+  const std::size_t ix = table.column_index(xcol), iy = table.column_index(ycol);
+  Curve c;
+  c.label = label.empty()
+                ? escape_plplot(std::filesystem::path(table.path).filename().string() + ":" + ycol)
+                : label;
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    const auto x = parse_cell(table, r, ix);
+    const auto y = parse_cell(table, r, iy);
+    if (!x || !y) continue;
+    c.x.push_back(*x);
+    c.y.push_back(*y);
+  }
+  if (c.x.empty())
+    throw InputError(fmt::format("{}: no row has numbers in both '{}' and '{}'", table.path, xcol, ycol));
+  return c;
+}
+
+}  // namespace pfem
