@@ -909,3 +909,135 @@ TEST(CaseFile, RelativeMshPathIsResolvedAgainstTheCaseFolderAndCommentsAreAllowe
   EXPECT_FALSE(c.resolved["bodies"][0]["geometry"].contains("spacing"));
   fs::remove_all(dir);
 }
+
+// ------------------------------------------------------------------ graded spacing (spacing_field)
+
+TEST(CaseParser, SpacingFieldPointAndSegment) {
+  json j = minimal();
+  json& g = j["bodies"][0]["geometry"];
+  g.erase("spacing");
+  g["spacing_field"] = json::parse(R"({"point": [10, 0], "min": 0.25, "growth": 0.2, "max": 2})");
+  CaseConfig c = parse_case(j);
+  const GeometryConfig& geo = c.bodies[0].geometry;
+  ASSERT_TRUE(geo.spacing_field.has_value());
+  const SpacingField& f = *geo.spacing_field;
+  EXPECT_FALSE(f.segment);
+  EXPECT_EQ(f.a, Vec2(10, 0));
+  EXPECT_EQ(f.b, Vec2(10, 0));
+  EXPECT_DOUBLE_EQ(f.min, 0.25);
+  EXPECT_DOUBLE_EQ(f.growth, 0.2);
+  EXPECT_DOUBLE_EQ(f.max, 2.0);
+  EXPECT_DOUBLE_EQ(geo.spacing, 2.0);  // "spacing" defaults to the field's max
+  EXPECT_TRUE(geo.boundary_nodes);
+  // s(x) = min(max, min + growth * distance)
+  EXPECT_DOUBLE_EQ(f.at(Vec2(10, 0)), 0.25);
+  EXPECT_DOUBLE_EQ(f.at(Vec2(13, 4)), 0.25 + 0.2 * 5);
+  EXPECT_DOUBLE_EQ(f.at(Vec2(30, 0)), 2.0);
+  EXPECT_TRUE(c.warnings.empty());
+  const json& r = c.resolved["bodies"][0]["geometry"];
+  EXPECT_DOUBLE_EQ(r["spacing"].get<double>(), 2.0);
+  EXPECT_EQ(r["spacing_field"]["point"], json({10.0, 0.0}));
+  EXPECT_FALSE(r.contains("fill"));  // the lattice options do not apply
+  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+
+  // A segment source, an explicit nominal spacing, and a quick growth (accepted with a warning).
+  g["spacing_field"] =
+      json::parse(R"({"segment": [0, 10, 8, 10], "min": 0.5, "growth": 0.5, "max": 4})");
+  g["spacing"] = 1.5;
+  c = parse_case(j);
+  const SpacingField& s = *c.bodies[0].geometry.spacing_field;
+  EXPECT_TRUE(s.segment);
+  EXPECT_EQ(s.a, Vec2(0, 10));
+  EXPECT_EQ(s.b, Vec2(8, 10));
+  EXPECT_DOUBLE_EQ(c.bodies[0].geometry.spacing, 1.5);
+  EXPECT_DOUBLE_EQ(s.at(Vec2(4, 9)), 0.5 + 0.5 * 1);    // distance to the segment's interior
+  EXPECT_DOUBLE_EQ(s.at(Vec2(11, 14)), 0.5 + 0.5 * 5);  // distance to its end (8, 10)
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_EQ(c.warnings[0].rfind("bodies[0].geometry.spacing_field.growth: 0.5 > 0.3", 0), 0u)
+      << c.warnings[0];
+  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+}
+
+TEST(CaseParser, RejectsBadSpacingFieldWithThePathInTheMessage) {
+  auto field = [](const char* text) {
+    return [text](json& j) {
+      j["bodies"][0]["geometry"].erase("spacing");
+      j["bodies"][0]["geometry"]["spacing_field"] = json::parse(text);
+    };
+  };
+  const std::string p = "bodies[0].geometry.spacing_field";
+  const std::vector<BadCase> cases = {
+      {"no source", field(R"({"min": 0.2, "growth": 0.1, "max": 1})"),
+       p + ": give exactly one of 'point' or 'segment'"},
+      {"two sources",
+       field(R"({"point": [0, 0], "segment": [0, 0, 1, 0], "min": 0.2, "growth": 0.1, "max": 1})"),
+       p + ": give exactly one of 'point' or 'segment'"},
+      {"zero-length segment",
+       field(R"({"segment": [1, 1, 1, 1], "min": 0.2, "growth": 0.1, "max": 1})"),
+       p + ".segment: has zero length"},
+      {"short segment", field(R"({"segment": [1, 1, 1], "min": 0.2, "growth": 0.1, "max": 1})"),
+       p + ".segment: expected"},
+      {"missing min", field(R"({"point": [0, 0], "growth": 0.1, "max": 1})"),
+       p + ".min: required value is missing"},
+      {"zero min", field(R"({"point": [0, 0], "min": 0, "growth": 0.1, "max": 1})"),
+       p + ".min: must be > 0, got 0"},
+      {"negative growth", field(R"({"point": [0, 0], "min": 0.2, "growth": -0.1, "max": 1})"),
+       p + ".growth: must be in [0, 1], got -0.1"},
+      {"growth too large", field(R"({"point": [0, 0], "min": 0.2, "growth": 1.5, "max": 1})"),
+       p + ".growth: must be in [0, 1], got 1.5"},
+      {"max below min", field(R"({"point": [0, 0], "min": 0.2, "growth": 0.1, "max": 0.1})"),
+       p + ".max: must be >= " + p + ".min (0.2), got 0.1"},
+      {"unknown key", field(R"({"point": [0, 0], "min": 0.2, "growth": 0.1, "max": 1, "rate": 2})"),
+       p + ": unknown key 'rate'"},
+      {"not an object", [](json& j) { j["bodies"][0]["geometry"]["spacing_field"] = 0.5; },
+       p + ": expected an object"},
+      {"with a lattice fill",
+       [&](json& j) {
+         field(R"({"point": [0, 0], "min": 0.2, "growth": 0.1, "max": 1})")(j);
+         j["bodies"][0]["geometry"]["fill"] = "triangular";
+       },
+       "bodies[0].geometry.fill: not used with 'spacing_field'"},
+      {"without boundary nodes",
+       [&](json& j) {
+         field(R"({"point": [0, 0], "min": 0.2, "growth": 0.1, "max": 1})")(j);
+         j["bodies"][0]["geometry"]["boundary_nodes"] = false;
+       },
+       "bodies[0].geometry.boundary_nodes: must be true with 'spacing_field'"},
+      {"bad explicit spacing",
+       [&](json& j) {
+         field(R"({"point": [0, 0], "min": 0.2, "growth": 0.1, "max": 1})")(j);
+         j["bodies"][0]["geometry"]["spacing"] = -1;
+       },
+       "bodies[0].geometry.spacing: must be > 0, got -1"},
+  };
+  for (const BadCase& bc : cases) {
+    SCOPED_TRACE(bc.name);
+    json j = minimal();
+    bc.edit(j);
+    const std::string msg = error_of(j);
+    EXPECT_EQ(msg.rfind(bc.message_start, 0), 0u)
+        << "message: " << msg << "\nexpected start: " << bc.message_start;
+  }
+}
+
+TEST(CaseFile, SpacingFieldCannotBeCombinedWithMsh) {
+  const fs::path dir = scratch_dir("msh_field");
+  write_file(dir / "part.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n");
+  write_file(dir / "case.json", R"({
+    "time": {"dt": 0.1, "end_time": 1.0},
+    "materials": {"steel": {"E": 210000, "nu": 0.3, "density": 7.85}},
+    "bodies": [{"name": "part", "material": "steel",
+                "geometry": {"msh": "part.msh",
+                             "spacing_field": {"point": [0, 0], "min": 1, "growth": 0, "max": 1}}}]
+  })");
+  try {
+    load_case_file((dir / "case.json").string());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(
+                  "bodies[0].geometry.spacing_field: cannot be combined with 'msh'", 0),
+              0u)
+        << e.what();
+  }
+  fs::remove_all(dir);
+}

@@ -1,6 +1,8 @@
 // Particle generation: lattices inside polygons with holes, boundary particles, jitter, input
-// validation, and the gmsh ASCII (2.2 / 4.1) node reader.
+// validation, the graded (spacing_field) fill, and the gmsh ASCII (2.2 / 4.1) node reader.
 #include "pfem/model/particle_generation.hpp"
+
+#include "pfem/geometry/alpha_shape_mesh.hpp"
 
 #include <gtest/gtest.h>
 
@@ -408,6 +410,279 @@ TEST(ParticleGeneration, DegenerateInputThrows) {
   expect_input_error(
       [&] { pfem::generate_particles(config(sliver, 1.0, "regular", false), kPath); },
       {kPath, "no particle"});
+}
+
+// ------------------------------------------------------------------------------------------------
+// Graded fill (spacing_field)
+// ------------------------------------------------------------------------------------------------
+
+namespace {
+
+pfem::SpacingField point_field(const Vec2& p, double s_min, double growth, double s_max) {
+  pfem::SpacingField f;
+  f.a = f.b = p;
+  f.min = s_min;
+  f.growth = growth;
+  f.max = s_max;
+  return f;
+}
+
+GeometryConfig graded(std::vector<Vec2> outline, const pfem::SpacingField& f,
+                      std::vector<std::vector<Vec2>> holes = {}) {
+  GeometryConfig g;
+  g.outline = std::move(outline);
+  g.holes = std::move(holes);
+  g.spacing_field = f;
+  g.spacing = f.max;
+  return g;
+}
+
+// The mesh the engine would build at t = 0: Delaunay + alpha shape with alpha = 1.2.
+struct AlphaCheck {
+  int components = 0;
+  size_t loops = 0, free = 0;
+  double area = 0;
+  pfem::BodyMesh mesh;
+};
+
+double triangle_area(const std::vector<Vec2>& pts, const pfem::Triangle& t) {
+  const Vec2 u = pts[t[1]] - pts[t[0]], v = pts[t[2]] - pts[t[0]];
+  return 0.5 * (u.x() * v.y() - u.y() * v.x());
+}
+
+AlphaCheck alpha_check(const std::vector<Vec2>& pts) {
+  pfem::AlphaShapeParams params;
+  params.alpha = 1.2;
+  AlphaCheck r;
+  r.mesh = pfem::build_alpha_shape_mesh(pts, params);
+  r.components = r.mesh.n_components;
+  r.loops = r.mesh.boundary_loops.size();
+  r.free = static_cast<size_t>(std::count(r.mesh.is_free.begin(), r.mesh.is_free.end(), 1));
+  for (const auto& t : r.mesh.triangles) r.area += triangle_area(pts, t);
+  return r;
+}
+
+double loops_distance(const Vec2& p, const std::vector<Vec2>& outline,
+                      const std::vector<std::vector<Vec2>>& holes) {
+  double d = boundary_distance(p, outline);
+  for (const auto& h : holes) d = std::min(d, boundary_distance(p, h));
+  return d;
+}
+
+}  // namespace
+
+TEST(GradedGeneration, SquareSpacingFollowsTheField) {
+  const auto outline = rect(0, 0, 40, 40);
+  const Vec2 centre(10, 10);
+  const double s_min = 0.25, growth = 0.15, s_max = 2.0;
+  const auto f = point_field(centre, s_min, growth, s_max);
+  // The field written out independently of SpacingField::at.
+  auto s_of = [&](const Vec2& x) { return std::min(s_max, s_min + growth * (x - centre).norm()); };
+  const auto pts = pfem::generate_particles(graded(outline, f), kPath);
+  ASSERT_GT(pts.size(), 300u);
+  EXPECT_EQ(pfem::generate_particles(graded(outline, f), kPath), pts);  // deterministic
+
+  const auto nn = nearest_distances(pts);
+  std::vector<std::pair<double, double>> by_distance;  // (distance to the centre, nn)
+  double far_sum = 0, worst_lo = 1e9, worst_hi = 0;
+  int far_n = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    EXPECT_TRUE(pfem::point_in_polygon(pts[i], outline)) << pts[i].transpose();
+    EXPECT_GE(nn[i], 0.5 * s_min) << pts[i].transpose();
+    const double d = (pts[i] - centre).norm();
+    by_distance.emplace_back(d, nn[i]);
+    // Far enough that the whole neighbourhood sits at the cap.
+    if (d >= (s_max - s_min) / growth + 2 * s_max) far_sum += nn[i], ++far_n;
+    worst_lo = std::min(worst_lo, nn[i] / s_of(pts[i]));
+    worst_hi = std::max(worst_hi, nn[i] / s_of(pts[i]));
+  }
+  std::sort(by_distance.begin(), by_distance.end());
+  // The five particles nearest to the point: they sit within 2 s_min of it, where the field is
+  // at most 1.3 s_min, and their neighbours are one local spacing away (0.9 of it where two
+  // fronts meet), so the mean nearest distance is s_min to within the field's own rise: 10-30 %.
+  double near = 0, near_field = 0;
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_LE(by_distance[k].first, 2 * s_min);
+    near += by_distance[k].second / 5;
+    near_field += (s_min + growth * by_distance[k].first) / 5;
+  }
+  EXPECT_GE(near / s_min, 0.9);
+  EXPECT_LE(near / s_min, 1.3);
+  EXPECT_NEAR(near / near_field, 1.0, 0.15);  // and it follows the field there
+  // Far away the spacing is s_max; 10 %: hexagonal patches, 0.9 s at the seams.
+  ASSERT_GE(far_n, 50);
+  EXPECT_NEAR(far_sum / far_n / s_max, 1.0, 0.1);
+  // Everywhere the nearest neighbour is within 25 % of the field's spacing.
+  EXPECT_GE(worst_lo, 0.75);
+  EXPECT_LE(worst_hi, 1.25);
+
+  // The alpha shape recovers the square exactly: one piece, one outline, nothing left out.
+  const AlphaCheck m = alpha_check(pts);
+  EXPECT_EQ(m.components, 1);
+  EXPECT_EQ(m.loops, 1u);
+  EXPECT_EQ(m.free, 0u);
+  EXPECT_NEAR(m.area, 1600.0, 1e-9 * 1600.0);
+}
+
+TEST(GradedGeneration, UniformFieldGivesAnEvenCloud) {
+  // growth 0: every point is one spacing from the point that spawned it, and no two points are
+  // closer than 0.9 s (the acceptance distance); the 20 x 10 edges are whole multiples of s.
+  const double s = 0.5;
+  const auto pts =
+      pfem::generate_particles(graded(rect(0, 0, 20, 10), point_field(Vec2(0, 0), s, 0, s)), kPath);
+  const auto nn = nearest_distances(pts);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    EXPECT_GE(nn[i], 0.9 * s * (1 - 1e-9)) << pts[i].transpose();
+    EXPECT_LE(nn[i], s * (1 + 1e-9)) << pts[i].transpose();
+  }
+  // About one particle per hexagonal cell of area (sqrt(3)/2) s^2.
+  EXPECT_NEAR(double(pts.size()), 200.0 / (std::sqrt(3.0) / 2 * s * s), 0.1 * 924);
+  const AlphaCheck m = alpha_check(pts);
+  EXPECT_EQ(m.components, 1);
+  EXPECT_EQ(m.loops, 1u);
+  EXPECT_NEAR(m.area, 200.0, 1e-9 * 200.0);
+}
+
+TEST(GradedGeneration, BoundaryParticlesFollowTheLocalSpacing) {
+  const auto outline = rect(0, 0, 30, 12);
+  const auto f = point_field(Vec2(0, 0), 0.2, 0.25, 3.0);
+  const auto pts = pfem::generate_particles(graded(outline, f), kPath);
+  for (const Vec2& v : outline)
+    EXPECT_TRUE(
+        std::any_of(pts.begin(), pts.end(), [&](const Vec2& p) { return (p - v).norm() < 1e-12; }))
+        << "corner " << v.transpose();
+  for (size_t e = 0; e < outline.size(); ++e) {
+    const Vec2 a = outline[e], b = outline[(e + 1) % outline.size()];
+    std::vector<double> t;
+    for (const Vec2& p : pts)
+      if (segment_distance(p, a, b) < 1e-9) t.push_back((p - a).dot(b - a) / (b - a).norm());
+    std::sort(t.begin(), t.end());
+    ASSERT_GE(t.size(), 2u);
+    EXPECT_NEAR(t.front(), 0.0, 1e-9);
+    EXPECT_NEAR(t.back(), (b - a).norm(), 1e-9);
+    for (size_t k = 0; k + 1 < t.size(); ++k) {
+      // Each gap spans at most one local spacing (integral of dt/s <= 1) and at least half of
+      // one; s varies by at most g * gap / 2 from the gap's midpoint value.
+      const double gap = t[k + 1] - t[k];
+      const double s_mid = f.at(a + (b - a).normalized() * (0.5 * (t[k] + t[k + 1])));
+      EXPECT_LE(gap, s_mid + 0.5 * f.growth * gap + 1e-9) << "edge " << e << " at " << t[k];
+      EXPECT_GE(gap, 0.5 * (s_mid - 0.5 * f.growth * gap) - 1e-9) << "edge " << e << " at " << t[k];
+    }
+  }
+}
+
+TEST(GradedGeneration, ShapesAreRecoveredByTheAlphaShape) {
+  struct Case {
+    std::string name;
+    std::vector<Vec2> outline;
+    std::vector<std::vector<Vec2>> holes;
+    pfem::SpacingField field;
+    bool straight;                // only straight edges between corners
+    std::vector<Vec2> reentrant;  // re-entrant corners of the body (hole corners included)
+  };
+  pfem::SpacingField top = point_field(Vec2(0, 0), 0.3, 0.2, 3.0);
+  top.segment = true;
+  top.a = Vec2(5, 20);
+  top.b = Vec2(25, 20);
+  // Right half of a disc of radius 50 touching y = 0 at the origin (a contact benchmark body):
+  // 360 straight pieces, no corner except at the axis ends.
+  std::vector<Vec2> half_disc;
+  for (int k = 0; k <= 360; ++k) {
+    const double t = -M_PI / 2 + M_PI * k / 360;
+    half_disc.emplace_back(k == 0 || k == 360 ? 0.0 : 50 * std::cos(t), 50 + 50 * std::sin(t));
+  }
+  const std::vector<Case> cases{
+      {"L with a hole",
+       l_shape_cw(),
+       {rect(1, 1, 3, 3)},
+       point_field(Vec2(2, 2), 0.1, 0.2, 1.0),
+       true,
+       {Vec2(5, 5), Vec2(1, 1), Vec2(3, 1), Vec2(3, 3), Vec2(1, 3)}},
+      {"rectangle, segment field", rect(0, 0, 30, 20), {}, top, true, {}},
+      {"triangle",
+       {Vec2(0, 0), Vec2(8, 1), Vec2(3, 6)},
+       {},
+       point_field(Vec2(8, 1), 0.05, 0.3, 0.6),
+       true,
+       {}},
+      {"half disc", half_disc, {}, point_field(Vec2(0, 0), 0.5, 0.2, 8.0), false, {}},
+      {"polygonal circle", circle(5, 720), {}, point_field(Vec2(5, 0), 0.1, 0.1, 0.6), false, {}},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const auto pts = pfem::generate_particles(graded(c.outline, c.field, c.holes), kPath);
+    ASSERT_GT(pts.size(), 50u);
+    EXPECT_GE(min_nearest(pts), 0.5 * c.field.min);
+    auto in_body = [&](const Vec2& p) {
+      if (!pfem::point_in_polygon(p, c.outline)) return false;
+      for (const auto& h : c.holes)
+        if (pfem::point_in_polygon(p, h) && boundary_distance(p, h) > 1e-9) return false;
+      return true;
+    };
+    for (const Vec2& p : pts) EXPECT_TRUE(in_body(p)) << p.transpose();
+    // Within two local spacings of a re-entrant corner the alpha shape itself bridges the notch
+    // (the corner and its two boundary neighbours form a triangle with r ~ 0.7 s, kept with any
+    // cloud, lattices included); elsewhere nothing may be added or removed.
+    auto near_reentrant = [&](const Vec2& p) {
+      for (const Vec2& v : c.reentrant)
+        if ((p - v).norm() < 2 * c.field.at(v)) return true;
+      return false;
+    };
+    const AlphaCheck m = alpha_check(pts);
+    EXPECT_EQ(m.components, 1);
+    EXPECT_EQ(m.loops, 1 + c.holes.size());
+    EXPECT_EQ(m.free, 0u);
+    double body_area = 0;
+    for (const auto& t : m.mesh.triangles) {
+      const Vec2 g = (pts[t[0]] + pts[t[1]] + pts[t[2]]) / 3.0;
+      if (in_body(g))
+        body_area += triangle_area(pts, t);
+      else
+        EXPECT_TRUE(near_reentrant(g)) << "triangle outside the body at " << g.transpose();
+    }
+    // The mesh boundary is exactly the set of particles on the outline and hole edges.
+    for (size_t i = 0; i < pts.size(); ++i)
+      if (!near_reentrant(pts[i]))
+        EXPECT_EQ(bool(m.mesh.on_boundary[i]), loops_distance(pts[i], c.outline, c.holes) < 1e-9)
+            << pts[i].transpose();
+    double area = std::abs(pfem::polygon_signed_area(c.outline));
+    for (const auto& h : c.holes) area -= std::abs(pfem::polygon_signed_area(h));
+    if (c.straight)  // no hole anywhere: the triangles inside the body tile it
+      EXPECT_NEAR(body_area, area, 1e-9 * area);
+    else  // arcs: the chords between boundary particles cut off about s^3 / (12 R) each
+      EXPECT_NEAR(body_area, area, 5e-3 * area);
+  }
+}
+
+TEST(GradedGeneration, InvalidFieldThrowsWithPath) {
+  const auto sq = rect(0, 0, 10, 10);
+  const std::string p = kPath + ".spacing_field";
+  auto with = [&](const std::function<void(pfem::SpacingField&)>& edit) {
+    auto f = point_field(Vec2(0, 0), 0.5, 0.1, 2.0);
+    edit(f);
+    return graded(sq, f);
+  };
+  const std::vector<std::pair<GeometryConfig, std::string>> cases{
+      {with([](auto& f) { f.min = 0; }), p + ".min: must be > 0"},
+      {with([](auto& f) { f.growth = -0.1; }), p + ".growth: must be in [0, 1]"},
+      {with([](auto& f) { f.growth = 1.5; }), p + ".growth: must be in [0, 1]"},
+      {with([](auto& f) { f.max = 0.4; }), p + ".max: must be >= min (0.5)"},
+      {with([](auto& f) { f.a = f.b = Vec2(std::nan(""), 0); }), p + ".point: is not finite"},
+      {with([](auto& f) { f.segment = true; }), p + ".segment: has zero length"},
+      {with([](auto& f) { f.min = 1e-4, f.max = 1e-4; }), p + ": would give about"},
+  };
+  for (const auto& [g, msg] : cases) {
+    SCOPED_TRACE(msg);
+    expect_input_error([&] { pfem::generate_particles(g, kPath); }, {msg});
+  }
+  auto g = graded(sq, point_field(Vec2(0, 0), 0.5, 0.1, 2.0));
+  g.boundary_nodes = false;
+  expect_input_error([&] { pfem::generate_particles(g, kPath); }, {kPath + ".boundary_nodes"});
+  // The outline checks still apply.
+  g = graded({Vec2(0, 0), Vec2(1, 1), Vec2(1, 0), Vec2(0, 1)},
+             point_field(Vec2(0, 0), 0.1, 0.1, 0.2));
+  expect_input_error([&] { pfem::generate_particles(g, kPath); },
+                     {kPath + ".polygon", "intersects itself"});
 }
 
 // ------------------------------------------------------------------------------------------------

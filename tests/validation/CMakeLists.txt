@@ -1,7 +1,6 @@
 # Validation tests: each compares computed numbers with analytic or published references.
-# Written but failing on engine problems (see pending/README.md): incline_friction, body_body_impact.
 foreach(case fem_patch lame_cylinder cantilever self_weight_column large_rotation newmark_energy
              bossak_dissipation remesh_invariance smoothing_two_zones
-             contact_patch disc_drop)
+             contact_patch disc_drop hertz)
   pfem_validation_test(${case} ${case}.cpp)
 endforeach()

@@ -570,7 +570,37 @@ void parse_materials(Node& root, CaseConfig& c) {
   }
 }
 
-void parse_geometry(Node n, GeometryConfig& g, const Context& ctx) {
+SpacingField parse_spacing_field(Node f, std::vector<std::string>& warnings) {
+  SpacingField sf;
+  const bool point = f.has("point"), segment = f.has("segment");
+  if (int(point) + int(segment) != 1) fail(f.path(), "give exactly one of 'point' or 'segment'");
+  if (point) {
+    sf.a = sf.b = f.point("point");
+  } else {
+    const auto s = *f.opt_fixed<4>("segment", "[x0, y0, x1, y1]");
+    sf.a = Vec2(s[0], s[1]);
+    sf.b = Vec2(s[2], s[3]);
+    sf.segment = true;
+    if ((sf.b - sf.a).norm() == 0)
+      fail(f.at("segment"), "has zero length (use 'point' for a single point)");
+  }
+  sf.min = f.number("min", gt(0));
+  Range growth = interval(0, SpacingField::max_growth, false, false);
+  sf.growth = f.number("growth", growth);
+  if (sf.growth > SpacingField::gentle_growth)
+    warnings.push_back(f.at("growth") + ": " + num(sf.growth) + " > " +
+                       num(SpacingField::gentle_growth) +
+                       " grades the spacing quickly; the particle cloud (and the mesh) gets "
+                       "poorer; values up to 0.2-0.3 are usual");
+  sf.max = f.number("max", gt(0));
+  if (sf.max < sf.min)
+    fail(f.at("max"), "must be >= " + f.at("min") + " (" + num(sf.min) + "), got " + num(sf.max));
+  f.finish();
+  return sf;
+}
+
+void parse_geometry(Node n, GeometryConfig& g, const Context& ctx,
+                    std::vector<std::string>& warnings) {
   const bool poly = n.has("polygon"), rect = n.has("rectangle"), msh = n.has("msh");
   if (int(poly) + int(rect) + int(msh) != 1)
     fail(n.path(), "give exactly one of 'polygon', 'rectangle' or 'msh'");
@@ -581,7 +611,8 @@ void parse_geometry(Node n, GeometryConfig& g, const Context& ctx) {
   if (rect) {
     const auto r = *n.opt_fixed<4>("rectangle", "[xmin, ymin, xmax, ymax]");
     if (!(r[0] < r[2]) || !(r[1] < r[3]))
-      fail(n.at("rectangle"), "needs xmin < xmax and ymin < ymax, got " + n.need("rectangle").dump());
+      fail(n.at("rectangle"),
+           "needs xmin < xmax and ymin < ymax, got " + n.need("rectangle").dump());
     g.outline = {Vec2(r[0], r[1]), Vec2(r[2], r[1]), Vec2(r[2], r[3]), Vec2(r[0], r[3])};
   }
   if (const json* holes = n.find("holes")) {
@@ -593,14 +624,29 @@ void parse_geometry(Node n, GeometryConfig& g, const Context& ctx) {
   } else if (!msh) {
     n.echo("holes", json::array());
   }
-  if (msh)
-    g.spacing = n.opt_number("spacing", gt(0)).value_or(0.0);
-  else
-    g.spacing = n.number("spacing", gt(0));
-  g.fill = n.choice_or("fill", "regular", {"regular", "triangular", "jittered"});
-  g.jitter = n.number_or("jitter", 0.2, interval(0, 0.5, false, true));
-  g.seed = static_cast<unsigned>(n.integer_or("seed", 1, 0, UINT_MAX));
-  g.boundary_nodes = n.flag_or("boundary_nodes", true);
+  if (n.given("spacing_field")) {
+    if (msh)
+      fail(n.at("spacing_field"), "cannot be combined with 'msh' (the mesh gives the nodes)");
+    g.spacing_field = parse_spacing_field(n.need_child("spacing_field"), warnings);
+    // The graded fill places its own points: the lattice options would be silently ignored.
+    for (const char* key : {"fill", "jitter", "seed"})
+      if (n.given(key))
+        fail(n.at(key), "not used with 'spacing_field' (the graded fill is not a lattice)");
+    g.spacing = n.number_or("spacing", g.spacing_field->max, gt(0));
+    g.boundary_nodes = n.flag_or("boundary_nodes", true);
+    if (!g.boundary_nodes)
+      fail(n.at("boundary_nodes"),
+           "must be true with 'spacing_field' (the graded fill grows inwards from the outline)");
+  } else {
+    if (msh)
+      g.spacing = n.opt_number("spacing", gt(0)).value_or(0.0);
+    else
+      g.spacing = n.number("spacing", gt(0));
+    g.fill = n.choice_or("fill", "regular", {"regular", "triangular", "jittered"});
+    g.jitter = n.number_or("jitter", 0.2, interval(0, 0.5, false, true));
+    g.seed = static_cast<unsigned>(n.integer_or("seed", 1, 0, UINT_MAX));
+    g.boundary_nodes = n.flag_or("boundary_nodes", true);
+  }
   if (msh) {
     std::filesystem::path p = n.text("msh");
     if (p.is_relative() && !ctx.folder.empty()) p = ctx.folder / p;
@@ -630,7 +676,7 @@ void parse_bodies(Node& root, CaseConfig& c, Context& ctx) {
       fail(n.at("material"), "no material named '" + b.material + "' (defined: " +
                                  list(material_names) + ")" + suggestion(b.material, material_names));
     b.material_index = static_cast<int>(m - material_names.begin());
-    parse_geometry(n.need_child("geometry"), b.geometry, ctx);
+    parse_geometry(n.need_child("geometry"), b.geometry, ctx, c.warnings);
     b.initial_velocity = n.point_or("initial_velocity", Vec2::Zero());
     n.finish();
     ctx.body_names.push_back(b.name);

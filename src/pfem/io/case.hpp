@@ -5,6 +5,7 @@
 #include "pfem/common/types.hpp"
 
 #include <nlohmann/json.hpp>
+#include <algorithm>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,6 +41,28 @@ struct MaterialConfig {
   nlohmann::json extra;          // further parameters of later material models, validated by them
 };
 
+// Graded particle spacing s(x) = min(max, min + growth * d(x)), d being the distance from x to a
+// point (a == b) or to the segment a-b. s is Lipschitz with constant `growth`.
+struct SpacingField {
+  Vec2 a = Vec2::Zero(), b = Vec2::Zero();
+  bool segment = false;                       // false: a point at a (b == a)
+  double min = 0;                             // mm, spacing at the point/segment
+  double growth = 0;                          // mm of spacing per mm of distance (>= 0)
+  double max = 0;                             // mm, cap far away (>= min)
+  // Accepted growth rates: up to max_growth; above gentle_growth the parser warns (neighbouring
+  // spacings then differ by more than ~30 %, which degrades the cloud).
+  static constexpr double gentle_growth = 0.3;
+  static constexpr double max_growth = 1.0;
+
+  double distance(const Vec2& x) const {
+    const Vec2 ab = b - a;
+    const double len2 = ab.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((x - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    return (x - (a + t * ab)).norm();
+  }
+  double at(const Vec2& x) const { return std::min(max, min + growth * distance(x)); }
+};
+
 // Particle generation inside a polygon with holes.
 struct GeometryConfig {
   std::vector<Vec2> outline;                  // counter-clockwise or clockwise; closed implicitly
@@ -50,6 +73,9 @@ struct GeometryConfig {
   unsigned seed = 1;
   std::string msh_file;                       // if set: gmsh .msh (v2/v4 ASCII) nodes are the particles
   bool boundary_nodes = true;                 // also place particles along the outline at `spacing`
+  // Graded fill instead of a lattice (fill/jitter/seed unused; boundary_nodes must stay true).
+  // `spacing` then defaults to field.max and only serves as the body's nominal spacing.
+  std::optional<SpacingField> spacing_field;
 };
 
 struct BodyConfig {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <deque>
 #include <fstream>
 #include <limits>
 #include <random>
@@ -550,8 +551,300 @@ std::vector<Vec2> read_gmsh_nodes(const std::string& path, const std::string& js
   return MshReader(path, json_path).read();
 }
 
+// ------------------------------------------------------------------------------------------------
+// Graded fill (GeometryConfig::spacing_field)
+// ------------------------------------------------------------------------------------------------
+
+namespace {
+
+// The edges of all loops (outline first, then holes) bucketed into horizontal strips, so that the
+// inside test and the distance-to-boundary query of a candidate only look at nearby edges.
+class EdgeStrips {
+ public:
+  EdgeStrips(const std::vector<std::vector<Vec2>>& loops, double ylo, double yhi, double height,
+             double tol)
+      : y0_(ylo), h_(height), tol_(tol) {
+    n_ = std::max<long long>(1, static_cast<long long>(std::ceil((yhi - ylo) / h_)));
+    for (const auto& l : loops) loops_.push_back(edges_of(l));
+    strips_.assign(static_cast<size_t>(n_), std::vector<std::vector<const Edge*>>(loops_.size()));
+    for (size_t k = 0; k < loops_.size(); ++k)
+      for (const Edge& e : loops_[k])
+        for (long long i = strip(e.ylo - tol_); i <= strip(e.yhi + tol_); ++i)
+          strips_[static_cast<size_t>(i)][k].push_back(&e);
+  }
+
+  // In the outline (boundary band included) and not strictly inside a hole.
+  bool inside(const Vec2& p) const {
+    if (p.y() < y0_ - tol_ || p.y() > y0_ + double(n_) * h_ + tol_) return false;
+    const auto& s = strips_[static_cast<size_t>(strip(p.y()))];
+    if (classify(p, s[0], tol_) == Where::Outside) return false;
+    for (size_t k = 1; k < s.size(); ++k)
+      if (classify(p, s[k], tol_) == Where::Inside) return false;
+    return true;
+  }
+
+  // Whether some edge passes closer than r to p.
+  bool near_edge(const Vec2& p, double r) const {
+    for (long long i = strip(p.y() - r); i <= strip(p.y() + r); ++i)
+      for (const auto& loop : strips_[static_cast<size_t>(i)])
+        for (const Edge* e : loop) {
+          if (std::min(e->a.x(), e->b.x()) > p.x() + r || std::max(e->a.x(), e->b.x()) < p.x() - r)
+            continue;
+          if (point_segment_distance(p, e->a, e->b) < r) return true;
+        }
+    return false;
+  }
+
+ private:
+  long long strip(double y) const {
+    return std::clamp<long long>(static_cast<long long>(std::floor((y - y0_) / h_)), 0, n_ - 1);
+  }
+  double y0_, h_, tol_;
+  long long n_ = 1;
+  std::vector<std::vector<Edge>> loops_;
+  std::vector<std::vector<std::vector<const Edge*>>> strips_;  // [strip][loop] -> edges
+};
+
+// Points with their local spacing, for the exclusion test |p - q| >= kappa (s_p + s_q) / 2.
+// A single grid would be either too fine for the coarse points (many cells to scan) or too
+// coarse for the fine ones (many points per cell), so point q goes to level L with
+// s_q in [s_min 2^L, s_min 2^(L+1)), whose cells are s_min 2^(L+1) wide. Since s is Lipschitz
+// with constant g, a point within R of p has |s_q - s_p| <= g R: only the levels that can hold
+// such spacings are scanned, each over a few cells.
+class GradedPoints {
+ public:
+  GradedPoints(double s_min, double growth) : s_min_(s_min), g_(growth) {}
+
+  size_t size() const { return pts_.size(); }
+  const Vec2& operator[](size_t i) const { return pts_[i]; }
+
+  void add(const Vec2& p, double s) {
+    const size_t L = level(s);
+    if (levels_.size() <= L) levels_.resize(L + 1);
+    Level& lv = levels_[L];
+    const double cell = cell_of(L);
+    lv.cells[key(ix(p.x(), cell), ix(p.y(), cell))].push_back(static_cast<int32_t>(pts_.size()));
+    pts_.push_back(p);
+    s_.push_back(s);
+  }
+
+  // No stored q with |p - q| < kappa (s + s_q) / 2.
+  bool clear(const Vec2& p, double s, double kappa) const {
+    for (size_t L = 0; L < levels_.size(); ++L) {
+      const Level& lv = levels_[L];
+      if (lv.cells.empty()) continue;
+      const double cell = cell_of(L), s_lo = 0.5 * cell, s_hi = cell;
+      const double R = 0.5 * kappa * (s + s_hi);
+      if (s_hi < s - g_ * R || s_lo > s + g_ * R) continue;  // no such spacing within R of p
+      const int64_t x0 = ix(p.x() - R, cell), x1 = ix(p.x() + R, cell);
+      const int64_t y0 = ix(p.y() - R, cell), y1 = ix(p.y() + R, cell);
+      for (int64_t cx = x0; cx <= x1; ++cx)
+        for (int64_t cy = y0; cy <= y1; ++cy) {
+          const auto it = lv.cells.find(key(cx, cy));
+          if (it == lv.cells.end()) continue;
+          for (int32_t q : it->second) {
+            const double r = 0.5 * kappa * (s + s_[q]);
+            if ((pts_[q] - p).squaredNorm() < r * r) return false;
+          }
+        }
+    }
+    return true;
+  }
+
+ private:
+  struct Level {
+    std::unordered_map<uint64_t, std::vector<int32_t>> cells;
+  };
+  size_t level(double s) const {
+    const double l = std::floor(std::log2(std::max(s / s_min_, 1.0)));
+    return static_cast<size_t>(std::min(l, 60.0));
+  }
+  double cell_of(size_t L) const { return s_min_ * std::ldexp(1.0, static_cast<int>(L) + 1); }
+  static int64_t ix(double v, double cell) { return static_cast<int64_t>(std::floor(v / cell)); }
+  static uint64_t key(int64_t x, int64_t y) {
+    return (static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull) ^ static_cast<uint64_t>(y);
+  }
+  double s_min_, g_;
+  std::vector<Vec2> pts_;
+  std::vector<double> s_;
+  std::vector<Level> levels_;
+};
+
+// A vertex where the outline turns by more than this is always a particle; gentler vertices (a
+// finely discretised arc) are not, so that their spacing follows the field.
+constexpr double kCornerTurn = 10.0 * M_PI / 180.0;
+
+// Boundary particles of one loop at the local spacing, with the unit direction of the outline at
+// each. Between two corners the chain of edges is one curve, split into n pieces of equal
+// "spacing count" (integral of dt / s(t), trapezoidal on sub-steps of s/8), n = that integral
+// rounded up: each piece is at most one local spacing long, and at least half of one (unless
+// the whole chain is shorter).
+void march_loop(const std::vector<Vec2>& v, const SpacingField& f, std::vector<Vec2>& nodes,
+                std::vector<Vec2>& dirs) {
+  const size_t n = v.size();
+  std::vector<size_t> corners;
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 u = v[i] - v[(i + n - 1) % n], w = v[(i + 1) % n] - v[i];
+    if (std::abs(std::atan2(cross(u, w), u.dot(w))) > kCornerTurn) corners.push_back(i);
+  }
+  const bool smooth = corners.empty();  // e.g. a polygonal circle: one closed chain from v[0]
+  if (smooth) corners.push_back(0);
+
+  for (size_t c = 0; c < corners.size(); ++c) {
+    const size_t first = corners[c];
+    const size_t last =
+        smooth ? first + n : (c + 1 < corners.size() ? corners[c + 1] : corners[0] + n);
+    // Samples along the chain: position and running integral of 1/s.
+    std::vector<Vec2> pos{v[first]};
+    std::vector<double> count{0.0};
+    for (size_t i = first; i < last; ++i) {
+      const Vec2 a = v[i % n], b = v[(i + 1) % n];
+      const double len = (b - a).norm();
+      const double s_lo = std::max(f.min, std::min(f.at(a), f.at(b)) - 0.5 * f.growth * len);
+      const long long m =
+          std::clamp<long long>(static_cast<long long>(std::ceil(8.0 * len / s_lo)), 1, 1000000);
+      double s_prev = f.at(a);
+      for (long long k = 1; k <= m; ++k) {
+        const Vec2 p = k == m ? b : (a * double(m - k) + b * double(k)) / double(m);
+        const double s_p = f.at(p);
+        count.push_back(count.back() + 0.5 * (1.0 / s_prev + 1.0 / s_p) * len / double(m));
+        pos.push_back(p);
+        s_prev = s_p;
+      }
+    }
+    const double total = count.back();
+    long long pieces = std::max(1LL, static_cast<long long>(std::ceil(total - 1e-9)));
+    if (corners.size() == 1) pieces = std::max(3LL, pieces);  // a closed chain
+    size_t j = 0;
+    for (long long k = 0; k < pieces; ++k) {
+      const double target = total * double(k) / double(pieces);
+      while (j + 2 < count.size() && count[j + 1] <= target) ++j;
+      const double w =
+          count[j + 1] > count[j] ? (target - count[j]) / (count[j + 1] - count[j]) : 0;
+      nodes.push_back(k == 0 ? pos[0] : pos[j] + std::clamp(w, 0.0, 1.0) * (pos[j + 1] - pos[j]));
+      dirs.push_back((pos[j + 1] - pos[j]).normalized());
+    }
+  }
+}
+
+std::vector<Vec2> generate_graded(const GeometryConfig& g, const std::string& json_path) {
+  const SpacingField& f = *g.spacing_field;
+  const std::string fp = json_path + ".spacing_field";
+  if (!f.a.allFinite() || !f.b.allFinite())
+    throw InputError(fp + (f.segment ? ".segment" : ".point") + ": is not finite");
+  if (f.segment && !((f.b - f.a).norm() > 0)) throw InputError(fp + ".segment: has zero length");
+  if (!(f.min > 0) || !std::isfinite(f.min))
+    throw InputError(fp + ".min: must be > 0, got " + fmt_num(f.min));
+  if (!(f.growth >= 0 && f.growth <= SpacingField::max_growth))
+    throw InputError(fp + ".growth: must be in [0, " + fmt_num(SpacingField::max_growth) +
+                     "], got " + fmt_num(f.growth));
+  if (!(f.max >= f.min) || !std::isfinite(f.max))
+    throw InputError(fp + ".max: must be >= min (" + fmt_num(f.min) + "), got " + fmt_num(f.max));
+  if (!g.boundary_nodes)
+    throw InputError(json_path + ".boundary_nodes: must be true with a spacing field");
+
+  const double merge_tol = 1e-9 * f.min;
+  std::vector<std::vector<Vec2>> loops;
+  loops.push_back(checked_loop(g.outline, json_path + ".polygon", "outline", merge_tol));
+  for (size_t k = 0; k < g.holes.size(); ++k) {
+    const std::string where = json_path + ".holes[" + std::to_string(k) + "]";
+    loops.push_back(checked_loop(g.holes[k], where, "hole", merge_tol));
+    for (size_t i = 0; i < loops.back().size(); ++i)
+      if (!point_in_polygon(loops.back()[i], loops[0]))
+        throw InputError(where + ": vertex " + std::to_string(i) + " lies outside the outline");
+  }
+  Vec2 lo = loops[0][0], hi = loops[0][0];
+  for (const Vec2& p : loops[0]) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Vec2 size = hi - lo;
+  const EdgeStrips domain(loops, lo.y(), hi.y(), std::max(f.min, size.y() / 4096.0), merge_tol);
+
+  // Guard against a field that would ask for an absurd cloud: integrate the particle density of
+  // a triangular arrangement, 2 / (sqrt(3) s^2), over a coarse sampling of the outline.
+  {
+    const int m = 128;
+    double estimate = 0;
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < m; ++j) {
+        const Vec2 p = lo + Vec2((i + 0.5) * size.x() / m, (j + 0.5) * size.y() / m);
+        if (!domain.inside(p)) continue;
+        const double s = f.at(p);
+        estimate += size.x() * size.y() / (m * m) * 2.0 / (std::sqrt(3.0) * s * s);
+      }
+    if (estimate > 2e7)
+      throw InputError(fp + ": would give about " + fmt_num(estimate) +
+                       " particles; use a larger min, growth or max");
+  }
+
+  GradedPoints pts(f.min, f.growth);
+  // Hex-star directions relative to a point's reference direction: the six lattice directions
+  // first, then the six in between as fall-backs where fronts meet out of step.
+  static const double kTurn[12] = {0, 60, 120, 180, 240, 300, 30, 90, 150, 210, 270, 330};
+  std::vector<Vec2> rot;
+  for (double deg : kTurn) rot.emplace_back(std::cos(deg * M_PI / 180), std::sin(deg * M_PI / 180));
+
+  struct FrontItem {
+    size_t point;
+    Vec2 dir;
+  };
+  std::deque<FrontItem> front;
+
+  {
+    PointHash seen(f.min);
+    for (const auto& loop : loops) {
+      std::vector<Vec2> nodes, dirs;
+      march_loop(loop, f, nodes, dirs);
+      for (size_t k = 0; k < nodes.size(); ++k) {
+        if (seen.nearest(nodes[k]) <= merge_tol) continue;
+        seen.insert(nodes[k]);
+        front.push_back({pts.size(), dirs[k]});
+        pts.add(nodes[k], f.at(nodes[k]));
+      }
+    }
+  }
+
+  // Advancing front, breadth first from the outline: each point offers candidates one local
+  // spacing away (the spacing at the pair's midpoint, by fixed-point iteration) along its
+  // hex-star directions, aligned with the direction it was reached from (the outline tangent for
+  // boundary particles). A candidate is accepted when it lies in the body, at least half its
+  // spacing from the outline (no slivers along the boundary) and at least kappa times the mean
+  // spacing from every accepted point. kappa < 1 lets misaligned fronts still fill the gaps
+  // between them, so no hole wider than about one spacing is left for the alpha shape to open.
+  constexpr double kappa = 0.9, wall = 0.5;
+  const size_t cap = 40000000;
+  while (!front.empty()) {
+    const FrontItem item = front.front();
+    front.pop_front();
+    const Vec2 p = pts[item.point];
+    const double sp = f.at(p);
+    for (const Vec2& r : rot) {
+      const Vec2 d(item.dir.x() * r.x() - item.dir.y() * r.y(),
+                   item.dir.x() * r.y() + item.dir.y() * r.x());
+      double len = sp;
+      for (int it = 0; it < 2; ++it) len = 0.5 * (sp + f.at(p + len * d));
+      const Vec2 c = p + len * d;
+      const double sc = f.at(c);
+      if (!domain.inside(c) || domain.near_edge(c, wall * sc)) continue;
+      if (!pts.clear(c, sc, kappa)) continue;
+      front.push_back({pts.size(), d});
+      pts.add(c, sc);
+      if (pts.size() > cap)
+        throw InputError(fp + ": more than " + fmt_num(double(cap)) + " particles generated");
+    }
+  }
+
+  std::vector<Vec2> out(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) out[i] = pts[i];
+  return out;
+}
+
+}  // namespace
+
 std::vector<Vec2> generate_particles(const GeometryConfig& g, const std::string& json_path) {
   if (!g.msh_file.empty()) return read_gmsh_nodes(g.msh_file, json_path + ".msh");
+  if (g.spacing_field) return generate_graded(g, json_path);
 
   const double s = g.spacing;
   if (!(s > 0) || !std::isfinite(s))

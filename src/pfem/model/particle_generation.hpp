@@ -1,5 +1,5 @@
-// Filling a body's outline with particles (regular, triangular or jittered lattices), or reading
-// them from a gmsh .msh file.
+// Filling a body's outline with particles (regular, triangular or jittered lattices, or a graded
+// spacing field), or reading them from a gmsh .msh file.
 #pragma once
 #include "pfem/io/case.hpp"
 
@@ -19,6 +19,12 @@ namespace pfem {
 // Points closer than 1e-9*s to another are merged. Throws InputError (message prefixed with
 // `json_path`) for degenerate input: fewer than 3 outline vertices, self-intersecting outline,
 // spacing <= 0, no point generated.
+// With g.spacing_field the fill is graded instead, at s(x) = min(max, min + growth * distance):
+// boundary particles at the local spacing (outline vertices turning by more than 10 degrees
+// kept, each piece between them at most one local spacing), then a deterministic advancing
+// front from the outline that offers hexagonal-lattice neighbours one local spacing away and
+// keeps those farther than 0.9 * (s_p + s_q) / 2 from every kept particle and 0.5 * s from the
+// outline. The field is validated (InputError under `json_path`.spacing_field).
 std::vector<Vec2> generate_particles(const GeometryConfig& g, const std::string& json_path);
 
 // Node coordinates (x, y) of a gmsh ASCII .msh file, format 2.2 or 4.1; nodes not used by any
