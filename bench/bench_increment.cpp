@@ -10,7 +10,11 @@
 //   - the raw CGAL insertion (delaunay_insert_only) and the full alpha-shape pipeline
 //     (build_alpha_shape_mesh) on the very points remeshed in increment 2, min of --reps runs;
 //   - a breakdown of assembly and solve, obtained by re-running the engine's steps here with the
-//     engine's public functions on the final mesh (the engine itself is not instrumented).
+//     engine's public functions on the final mesh (the engine itself is not instrumented);
+//   - a CHOLMOD fill-reducing-ordering study (forced AMD / METIS / NESDIS, and a particle-graph
+//     METIS permutation given to CHOLMOD, fresh or reused from the previous mesh).
+// --timed K times increments 2..K+1 and keeps the fastest (the least disturbed on a shared
+// machine); --no-orderings skips the ordering study (half the run time at 1e6).
 #include "pfem/fem/triangle_kernel.hpp"
 #include "pfem/geometry/alpha_shape_mesh.hpp"
 #include "pfem/io/case.hpp"
@@ -129,11 +133,13 @@ struct Result {
   double cpu_user = 0, cpu_sys = 0;  // process CPU time during the timed increment, s
   long minflt = 0;                   // minor page faults during the timed increment
   int timed = 1;                     // increments timed after the warm-up; the fastest is kept
+  bool same_mesh = false;            // remeshed connectivity identical to increment 1's
   double cgal_insert = 0, alpha_mesh = 0;                     // min of reps, s
   // Bench-side breakdown (min of reps) on the final mesh.
   double numbering = 0, pattern = 0, geometry = 0, element_loop = 0, kernels_only = 0;
   double residual_loop = 0, analyze = 0, factorize = 0, backsolve = 0;
   double scatter_atomic = 0, scatter_plain = 0;  // serial scatter of precomputed Ke
+  double solver_first = 0, solver_second = 0;    // pfem::LinearSolver, 1st and 2nd call
   int default_ordering = -1;
   std::vector<OrderingResult> orderings;
   double contact = 0;  // no contact pair in this case: expected 0
@@ -348,6 +354,21 @@ void breakdown(const pfem::Simulation& sim, const std::vector<pfem::Triangle>& p
   VectorX x;
   r.backsolve = min_time(reps, [&] { x = llt.solve(rhs); });
   if (llt.info() != Eigen::Success) std::cerr << "warning: CHOLMOD failed in the breakdown\n";
+
+  // The engine's own LinearSolver as advance() uses it: a fresh object per increment, the first
+  // call analyses + factorises + solves, the second (same pattern) factorises + solves.
+  r.solver_first = r.solver_second = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < reps; ++k) {
+    LinearSolver solver;
+    solver.set_policy("auto");
+    VectorX xs;
+    auto t0 = Clock::now();
+    solver.factorize_and_solve(K, true, rhs, xs, true);
+    r.solver_first = std::min(r.solver_first, seconds_since(t0));
+    t0 = Clock::now();
+    solver.factorize_and_solve(K, true, rhs, xs, false);
+    r.solver_second = std::min(r.solver_second, seconds_since(t0));
+  }
   r.default_ordering = llt.cholmod().method[llt.cholmod().selected].ordering;
 
   // Fill-reducing ordering study: the engine leaves CHOLMOD's default (nmethods = 0: AMD, and
@@ -468,6 +489,15 @@ Result run_size(int L, int reps, int timed, bool orderings) {
     r.iterations = rep.iterations;
     r.backend = rep.backend;
   }
+  {
+    // Same connectivity up to triangle order and rotation (CGAL's face order is not stable).
+    auto canonical = [](std::vector<pfem::Triangle> t) {
+      for (auto& x : t) std::rotate(x.begin(), std::min_element(x.begin(), x.end()), x.end());
+      std::sort(t.begin(), t.end());
+      return t;
+    };
+    r.same_mesh = canonical(sim.triangles()) == canonical(previous_mesh);
+  }
   r.particles = P.size();
   r.triangles = sim.triangles().size();
   r.dofs = number_dofs(sim).n_free;
@@ -535,14 +565,14 @@ std::string tables(const std::vector<Result>& rs, int reps) {
     << ")\n\n"
        "| particles | nnz(K) | DOF numbering | pattern + scatter map | geometry | element kernels "
        "only | element loop with scatter | serial scatter, atomic / plain | residual gather | "
-       "CHOLMOD analyse | CHOLMOD factorise | CHOLMOD solve |\n"
-       "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+       "CHOLMOD analyse | CHOLMOD factorise | CHOLMOD solve | LinearSolver 1st / 2nd call |\n"
+       "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Result& r : rs)
-    o << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} | {} | {} |\n",
+    o << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} | {} | {} | {} / {} |\n",
                      r.particles, r.nnz, ms(r.numbering), ms(r.pattern), ms(r.geometry),
                      ms(r.kernels_only), ms(r.element_loop), ms(r.scatter_atomic),
                      ms(r.scatter_plain), ms(r.residual_loop), ms(r.analyze), ms(r.factorize),
-                     ms(r.backsolve));
+                     ms(r.backsolve), ms(r.solver_first), ms(r.solver_second));
 
   o << "\n### CHOLMOD fill-reducing ordering (engine default: nmethods = 0)\n\n"
        "| particles | ordering | selected by default (Lower view, as the engine) | nnz(L) | flops | analyse | factorise |\n"
@@ -557,9 +587,11 @@ std::string tables(const std::vector<Result>& rs, int reps) {
 
   o << "\n### Setup and warm-up (not part of the targets)\n\n"
        "| particles | build_model + Simulation constructor (first mesh) | "
-       "increment 1 (no remesh) |\n|---:|---:|---:|\n";
+       "increment 1 (no remesh) | remeshed triangles identical to increment 1's |\n"
+       "|---:|---:|---:|---|\n";
   for (const Result& r : rs)
-    o << fmt::format("| {} | {} | {} |\n", r.particles, ms(r.setup), ms(r.incr1));
+    o << fmt::format("| {} | {} | {} | {} |\n", r.particles, ms(r.setup), ms(r.incr1),
+                     r.same_mesh ? "yes" : "no");
   return o.str();
 }
 
