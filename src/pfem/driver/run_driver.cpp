@@ -220,6 +220,7 @@ class RunWriter {
     j["relative_mass_change"] =
         r.initial_mass > 0 ? (sim.energies().mass - r.initial_mass) / r.initial_mass : 0.0;
     j["snapshots"] = snapshots_;
+    j["warnings"] = sim.warnings();
     j["wall_time_s"] = r.wall_time;
     j["phase_times_s"] = {{"remesh", t.remesh},     {"contact", t.contact},
                           {"assemble", t.assemble},
@@ -304,6 +305,7 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
   int successes_since_cut = 0;
   std::size_t since_output = 0;
   StepReport last;
+  std::size_t warnings_shown = 0;
   while (sim.time() < end * (1 - 1e-12)) {
     double step = std::min(dt, end - sim.time());
     if (end - sim.time() - step < 1e-6 * dt_nominal) step = end - sim.time();
@@ -328,6 +330,9 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
       successes_since_cut = 0;
     }
     writer.history_row(sim, step, r);
+    for (; warnings_shown < sim.warnings().size(); ++warnings_shown)
+      std::fprintf(stderr, "%swarning: %s\n", isatty(2) ? "\n" : "",
+                   sim.warnings()[warnings_shown].c_str());
     if (observer) observer(sim, r);
     const bool at_end = sim.time() >= end * (1 - 1e-12);
     if (++since_output >= static_cast<std::size_t>(config.output.every) || at_end) {

@@ -1,13 +1,17 @@
 #include "pfem/solver/simulation.hpp"
 
+#include <unordered_map>
+
 #include "pfem/contact/interface_kernel.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <unordered_map>
 
 namespace pfem {
 
@@ -215,8 +219,10 @@ void Simulation::set_initial_acceleration() {
 }
 
 void Simulation::build_interfaces() {
-  interface_.clear();
-  if (model_.contacts.empty()) return;
+  if (model_.contacts.empty()) {
+    interface_.clear();
+    return;
+  }
   const auto t0 = Clock::now();
   InterfaceInput in;
   in.x = &model_.particles.x;
@@ -231,12 +237,42 @@ void Simulation::build_interfaces() {
     in.boundaries.push_back({t.entity, t.edges});
     boundary_normals(model_.particles.x, t.edges, model_.particles.normal);
   }
+  // Coulomb stick memory across the rebuild: an element that reappears with the same apex and
+  // base (p, q1, q2) keeps its converged tangential stress exactly; otherwise a sticking contact
+  // would lose part of its tangential force at every rebuild and creep. Pseudo-stress sigma_T is
+  // proportional to the traction (force / contact area), so it carries over unchanged.
+  struct Carried {
+    std::array<int32_t, 3> nodes;
+    double sigma_t;
+  };
+  // Key: the three node ids folded into 64 bits; the stored ids resolve any collision.
+  auto key_of = [](const InterfaceElement& el) {
+    return (uint64_t(uint32_t(el.p)) << 42) ^ (uint64_t(uint32_t(el.q1)) << 21) ^
+           uint64_t(uint32_t(el.q2));
+  };
+  std::unordered_multimap<uint64_t, Carried> carried;
+  if (interface_sigma_t_.size() == interface_.size()) {
+    carried.reserve(interface_.size());
+    for (std::size_t k = 0; k < interface_.size(); ++k)
+      if (interface_sigma_t_[k] != 0.0)
+        carried.emplace(key_of(interface_[k]),
+                        Carried{{interface_[k].p, interface_[k].q1, interface_[k].q2},
+                                interface_sigma_t_[k]});
+  }
   interface_ = build_contact_interface(in);
-  // Tangential (stick) stress carried by the particles: interpolate it onto the new elements.
+  // Elements that are new: interpolate the tangential stress carried by the particles.
   const Particles& P = model_.particles;
   interface_sigma_t_.assign(interface_.size(), 0.0);
   for (std::size_t k = 0; k < interface_.size(); ++k) {
     const InterfaceElement& el = interface_[k];
+    bool found = false;
+    const auto range = carried.equal_range(key_of(el));
+    for (auto it = range.first; it != range.second && !found; ++it)
+      if (it->second.nodes == std::array<int32_t, 3>{el.p, el.q1, el.q2}) {
+        interface_sigma_t_[k] = it->second.sigma_t;
+        found = true;
+      }
+    if (found) continue;
     // Traction on the base entity is +sigma_T T; on the apex entity -sigma_T T.
     const double on_base = 0.5 * (P.contact_traction[el.q1] + P.contact_traction[el.q2]).dot(el.tangent);
     const double on_apex = -P.contact_traction[el.p].dot(el.tangent);
@@ -581,6 +617,7 @@ StepReport Simulation::advance(double dt) {
     tool_forces_[k] = f;
   }
   contact_stats_ = contact_trial_;
+  if (scheme.dynamic) check_contact_time_step(dt, scheme.alpha_b);
   interface_sigma_t_ = interface_sigma_t_new_;
   {
     // Traction on each particle's entity, weighted mean over its interface elements (the
@@ -697,6 +734,51 @@ void Simulation::compute_energies() {
     E.mesh_mass += w * gauss_old_[e][kDensityOffset];
   }
   energies_ = E;
+}
+
+}  // namespace pfem
+
+namespace pfem {
+
+void Simulation::warn_once(const std::string& key, const std::string& message) {
+  if (std::find(warning_keys_.begin(), warning_keys_.end(), key) != warning_keys_.end()) return;
+  warning_keys_.push_back(key);
+  warnings_.push_back(fmt::format("t = {:.6g} s: {}", time_, message));
+}
+
+void Simulation::check_contact_time_step(double dt, double bossak_alpha) {
+  // Only the trapezoidal rule without any dissipation is at risk: Bossak damps the unresolved
+  // contact mode, Rayleigh damping too.
+  if (bossak_alpha != 0 || config_.time.rayleigh_mass > 0 || config_.time.rayleigh_stiffness > 0)
+    return;
+  const Particles& P = model_.particles;
+  for (std::size_t k = 0; k < interface_.size(); ++k) {
+    if (!(interface_sigma_n_[k] < 0)) continue;
+    const InterfaceElement& el = interface_[k];
+    // Contact spring on the apex: f_p = w K_N / h_c^2 per unit normal approach (the virtual
+    // element, interface_kernel.hpp); mass: the reduced mass of apex and base (a tool node has no
+    // mass and stands for an infinitely heavy side).
+    const double k_c = model_.contacts[el.pair].normal_penalty * el.weight / (el.hc * el.hc);
+    const double m_apex = P.mass[el.p];
+    const double m_base = (1 - el.xi) * P.mass[el.q1] + el.xi * P.mass[el.q2];
+    double inv_m = 0;
+    if (m_apex > 0) inv_m += 1 / m_apex;
+    if (m_base > 0) inv_m += 1 / m_base;
+    if (!(inv_m > 0)) continue;
+    const double omega_dt = std::sqrt(k_c * inv_m) * dt;
+    if (omega_dt <= kMaxContactOmegaDt) continue;
+    const ContactPairConfig& pair = model_.contacts[el.pair];
+    const double ratio = kMaxContactOmegaDt / omega_dt;
+    warn_once("contact-dt:" + pair.json_path,
+              fmt::format("{}: contact {} - {} is stiff for the time step (omega_c dt = {:.3g} "
+                          "> {}, the contact oscillation lasts {:.2g} increments): with the "
+                          "Newmark scheme (no numerical dissipation) impacts can chatter and gain "
+                          "energy. Use time.scheme \"bossak\", or dt <= {:.3g} s, or "
+                          "normal_penalty <= {:.3g} MPa",
+                          pair.json_path, pair.a, pair.b, omega_dt, kMaxContactOmegaDt,
+                          2 * M_PI / omega_dt, dt * ratio,
+                          pair.normal_penalty * ratio * ratio));
+  }
 }
 
 }  // namespace pfem

@@ -73,6 +73,9 @@ class Simulation {
   std::size_t free_particle_count() const;
   // Recompute energies and mass integrals from the current state (after editing it directly).
   void compute_energies();
+  // Warnings raised during the run (each kind once), oldest first, e.g. a penalty contact that
+  // the time step cannot resolve.
+  const std::vector<std::string>& warnings() const { return warnings_; }
   // Force a remesh at the start of the next increment.
   void request_remesh() { mesh_current_ = false; }
 
@@ -109,6 +112,12 @@ class Simulation {
   std::vector<Vec2> last_external_;   // external nodal forces of the last increment (work)
 
   void remesh();
+  std::vector<std::string> warnings_, warning_keys_;
+  void warn_once(const std::string& key, const std::string& message);
+  // omega_c dt above which the trapezoidal rule no longer resolves the contact oscillation
+  // (period < pi increments): the contact opens and closes from one increment to the next.
+  static constexpr double kMaxContactOmegaDt = 2.0;
+  void check_contact_time_step(double dt, double bossak_alpha);
   // Gravity, surface loads and point forces at time t on the current geometry.
   std::vector<Vec2> external_forces(double t) const;
   // a_0 = M^-1 (F_ext(0) - F_int(0)) so that dynamic runs start in balance (Cuadro 2.1 step 1).

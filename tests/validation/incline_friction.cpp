@@ -201,11 +201,10 @@ TEST(Validation, InclineFrictionSliding) {
 
 // (b) tan(theta) < mu: the block sticks; only the elastic offset of the stick penalty and of the
 // block's shear remains.
-// Status when written: FAILS. The Coulomb stick memory is re-derived at every rebuild of the
-// interface elements from the nodal mean tractions (Simulation::build_interfaces), which keeps
-// only ~97.7 % of the converged tangential force here; the missing part is re-built by new
-// elastic slip at every increment, so the block creeps down by ~5.6e-10 mm per increment
-// (independent of dt and of remeshing.every), without bound.
+// The stick memory must survive the rebuild of the interface elements at every increment
+// (Simulation::build_interfaces carries sigma_T of every element that reappears); when it was
+// re-derived from nodal mean tractions, ~2 % of the tangential force was lost per rebuild and the
+// block crept by ~5.6e-10 mm per increment, which the drift check below catches.
 TEST(Validation, InclineFrictionSticking) {
   validation::ResultTable table("results_sticking.csv");
   const double theta = 10.0 * M_PI / 180.0, mu = 0.3, end_time = 0.02;

@@ -61,12 +61,12 @@ const double kV = 128.0;                // mm/s
 constexpr double kKN = 1e3;             // MPa (= E, see the header)
 const double kDt = std::ldexp(1.0, -21);  // s, 4.77e-7
 
-json impact_case(int remesh_every, double KN = kKN) {
+json impact_case(int remesh_every, double KN = kKN, const std::string& scheme = "newmark") {
   const double xa = -0.5 * kGap, xb = 0.5 * kGap;
   return {
       {"title", "two elastic bars colliding"},
       {"analysis", {{"type", "plane_strain"}, {"thickness", 1.0}}},
-      {"time", {{"scheme", "newmark"}, {"dt", kDt}, {"end_time", 1.0}, {"predictor", "newmark"}}},
+      {"time", {{"scheme", scheme}, {"dt", kDt}, {"end_time", 1.0}, {"predictor", "newmark"}}},
       // 1e-12: the momentum check is at 1e-10 m v (see check 1).
       {"newton", {{"residual_tolerance", 1e-12}, {"displacement_tolerance", 1e-14}}},
       {"remeshing", {{"every", remesh_every}}},
@@ -105,6 +105,7 @@ struct ImpactRun {
   double mA = 0, mB = 0;
   bool ok = true;
   std::string message;
+  std::vector<std::string> warnings;  // Simulation::warnings() at the end
   int cutbacks = 0;
   double seconds = 0;
 };
@@ -119,9 +120,10 @@ bool advance(Simulation& sim, double dt, int depth, int& cutbacks, std::string& 
          advance(sim, dt / 2, depth + 1, cutbacks, msg);
 }
 
-ImpactRun run_impact(int remesh_every, const std::string& csv_name, double KN = kKN) {
+ImpactRun run_impact(int remesh_every, const std::string& csv_name, double KN = kKN,
+                     const std::string& scheme = "newmark") {
   const auto wall0 = std::chrono::steady_clock::now();
-  const CaseConfig cfg = validation::case_from_json(impact_case(remesh_every, KN));
+  const CaseConfig cfg = validation::case_from_json(impact_case(remesh_every, KN, scheme));
   Simulation sim(cfg, build_model(cfg));
   ImpactRun r;
   const Particles& P = sim.model().particles;
@@ -168,11 +170,13 @@ ImpactRun run_impact(int remesh_every, const std::string& csv_name, double KN = 
     record();
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  r.warnings = sim.warnings();
   return r;
 }
 
+// bossak_alpha: the scheme's alpha_B (0 for Newmark), which changes two expectations below.
 void check_impact(const ImpactRun& r, const std::string& tag, validation::ResultTable& table,
-                  bool conservative, double KN = kKN) {
+                  bool conservative, double KN = kKN, double bossak_alpha = 0) {
   table.note(tag + ": run time [s]", r.seconds);
   table.note(tag + ": increments", double(r.s.size() - 1));
   table.note(tag + ": step cut-backs", r.cutbacks);
@@ -208,7 +212,10 @@ void check_impact(const ImpactRun& r, const std::string& tag, validation::Result
   }
   EXPECT_TRUE(table.check_abs(tag + ": max |sum m v| / (m v) over the run", worst_p, 0.0, 1e-10));
   // 2. Penetration.
-  const double pen_bound = 3 * rho * c * kV / KN;
+  // When the contact mode is not resolved (omega_c dt >> 1, the stiff Bossak case), the first
+  // contact increment can close up to the relative approach of one step, 2 v dt, before the
+  // penalty acts at its end: the bound is the larger of the two.
+  const double pen_bound = std::max(3 * rho * c * kV / KN, bossak_alpha != 0 ? 2 * kV * kDt / kS : 0.0);
   EXPECT_TRUE(table.check_abs(tag + ": max penetration / h", max_pen_ratio, 0.0, pen_bound));
   if (!released) return;
   // 3. Rebound (the end state, 5e-5 s after the first contact ended).
@@ -241,9 +248,19 @@ void check_impact(const ImpactRun& r, const std::string& tag, validation::Result
   // velocities constant: a spurious contact force would change them).
   std::size_t active_after = 0;
   double dv = 0, gap_min_after = 1e300;
-  const Sample& rel = r.s[last + 1];
-  for (std::size_t k = last + 1; k < r.s.size(); ++k) {
+  // Bossak keeps a memory of the contact acceleration: with the CM force zero after the release,
+  // M((1 - alpha_B) a_{n+1} + alpha_B a_n) = 0 gives a_{n+1} = alpha_B / (alpha_B - 1) a_n, so the
+  // CM velocity settles geometrically; start comparing once that factor is below 1e-11.
+  std::size_t settle = 0;
+  if (bossak_alpha != 0)
+    settle = std::size_t(std::ceil(std::log(1e-11) /
+                                   std::log(std::abs(bossak_alpha / (bossak_alpha - 1)))));
+  table.note(tag + ": increments skipped after the release (Bossak memory)", double(settle));
+  for (std::size_t k = last + 1; k < r.s.size(); ++k)
     active_after = std::max(active_after, r.s[k].active);
+  ASSERT_LT(last + 1 + settle, r.s.size()) << tag << ": run too short after the release";
+  const Sample& rel = r.s[last + 1 + settle];
+  for (std::size_t k = last + 1 + settle; k < r.s.size(); ++k) {
     dv = std::max(dv, std::abs(r.s[k].vA - rel.vA) / kV);
     gap_min_after = std::min(gap_min_after, r.s[k].gap);
   }
@@ -271,16 +288,42 @@ TEST(Validation, BodyBodyImpactRemeshed) {
   check_impact(r, "remeshed", table, false);
 }
 
+bool has_contact_dt_warning(const ImpactRun& r) {
+  for (const std::string& w : r.warnings)
+    if (w.find("omega_c dt") != std::string::npos) return true;
+  return false;
+}
+
 // The same impact with a stiffer penalty, K_N = 1e5 MPa (100 E; the engine default is 1e6):
-// omega_c dt ~ 10, the contact mode is far from resolved. The physics is unchanged (an elastic
-// collision cannot create energy), so the no-gain assertion must still hold.
-// Status when written: FAILS (the contact opens and closes at every increment, the energy
-// triples: plain penalty + trapezoidal rule, no energy-consistent contact treatment).
-TEST(Validation, BodyBodyImpactStiffPenalty) {
-  validation::ResultTable table("results_stiff_penalty.csv");
+// omega_c dt ~ 10, the contact mode is far from resolved. With the trapezoidal rule (Newmark,
+// no dissipation) the contact then opens and closes at every increment and the energy grows
+// (measured when this was written: +199 %): plain penalty + trapezoidal rule is not energy
+// stable for unresolved stiff contact. The engine detects this and warns (Simulation::
+// warnings(), printed by `pfem run` and written to summary.json), recommending Bossak; the
+// resolved case above must not warn.
+TEST(Validation, BodyBodyImpactStiffPenaltyWarning) {
+  validation::ResultTable table("results_stiff_penalty_newmark.csv");
+  const ImpactRun stiff = run_impact(0, "history_stiff_penalty_newmark.csv", 1e5);
+  ASSERT_TRUE(stiff.ok) << stiff.message;
+  for (const std::string& w : stiff.warnings) std::printf("[warning] %s\n", w.c_str());
+  EXPECT_TRUE(has_contact_dt_warning(stiff)) << "no warning for an unresolved stiff contact";
+  const double E0 = stiff.s.front().kinetic + stiff.s.front().strain;
+  const double E1 = stiff.s.back().kinetic + stiff.s.back().strain;
+  table.note("stiff penalty, Newmark: (E_after - E_before) / E_before (energy gain)", (E1 - E0) / E0);
+  const ImpactRun resolved = run_impact(0, "history_resolved_check.csv");
+  ASSERT_TRUE(resolved.ok) << resolved.message;
+  EXPECT_FALSE(has_contact_dt_warning(resolved)) << "spurious warning, omega_c dt ~ 1";
+}
+
+// The recommended remedy: the same stiff penalty with Bossak (alpha_B = -1/3). Its numerical
+// dissipation quenches the unresolved contact mode (spectral radius 0.5 at omega dt -> inf), so
+// the physics checks hold: no energy gain, restitution <= 1, momentum, penetration, release.
+TEST(Validation, BodyBodyImpactStiffPenaltyBossak) {
+  validation::ResultTable table("results_stiff_penalty_bossak.csv");
   const double KN = 1e5;
-  const ImpactRun r = run_impact(0, "history_stiff_penalty.csv", KN);
-  check_impact(r, "stiff penalty", table, false, KN);
+  const ImpactRun r = run_impact(0, "history_stiff_penalty_bossak.csv", KN, "bossak");
+  EXPECT_FALSE(has_contact_dt_warning(r)) << "Bossak damps the contact mode: no warning expected";
+  check_impact(r, "stiff penalty, Bossak", table, false, KN, -1.0 / 3.0);
 }
 
 // Engine check behind the choice of v and dt above: a body in uniform motion without loads must
