@@ -259,3 +259,38 @@ TEST(InterfaceMesh, ConcavePocketSelfContactIsDetected) {
     EXPECT_NEAR(std::abs(el.gap0), 0.2, 1e-9);
   }
 }
+
+TEST(InterfaceMesh, OverlappingPartnersAreReported) {
+  // The upper block sinks 0.5 h into the lower one, deeper than the f h = 0.1 h shrink offset:
+  // the shrunk boundaries cross, once on each vertical side of the overlap.
+  TwoBlocks tb;
+  tb.add_rectangle(0, 0, 4, 1, 5, 3, 0);
+  tb.add_rectangle(1, 0.5, 3, 1.5, 3, 3, 1);
+  ContactPairConfig pair;
+  pair.a_index = 0, pair.b_index = 1;
+  tb.pairs = {pair};
+  InterfaceStats st;
+  tb.build(&st);
+  ASSERT_EQ(st.overlaps.size(), 2u);
+  for (const auto& o : st.overlaps) {
+    EXPECT_EQ(o.pair, 0);
+    // Each crossing lies on the overlap region's outline: x in [1, 3], y in [0.5, 1].
+    EXPECT_GE(o.at.x(), 1.0 - 1e-9);
+    EXPECT_LE(o.at.x(), 3.0 + 1e-9);
+    EXPECT_GE(o.at.y(), 0.5 - 1e-9);
+    EXPECT_LE(o.at.y(), 1.0 + 1e-9);
+  }
+  // Control: the same blocks just touching do not overlap.
+  TwoBlocks touching;
+  touching.add_rectangle(0, 0, 4, 1, 5, 3, 0);
+  touching.add_rectangle(1, 1.0, 3, 2, 3, 3, 1);
+  touching.pairs = {pair};
+  InterfaceStats st2;
+  EXPECT_FALSE(touching.build(&st2).empty());
+  EXPECT_TRUE(st2.overlaps.empty());
+  // Overlapping bodies that are not a declared pair are not reported.
+  tb.pairs[0].b_index = 0;  // self-contact of body 0 only
+  InterfaceStats st3;
+  tb.build(&st3);
+  EXPECT_TRUE(st3.overlaps.empty());
+}

@@ -71,3 +71,23 @@ TEST(Simulation, UnconstrainedQuasiStaticBodyFailsCleanly) {
   EXPECT_FALSE(r.completed);
   EXPECT_NE(r.message.find("singular"), std::string::npos) << r.message;
 }
+
+TEST(Simulation, ContactPartnersOverlappingAtStartAreAnInputError) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["bodies"].push_back(json::parse(R"({"name": "top", "material": "m",
+      "geometry": {"rectangle": [2.0, 2.0, 4.0, 4.0], "spacing": 0.5}})"));
+  j["contact"] = json::parse(R"({"pairs": [{"bodies": ["b", "top"]}]})");
+  const CaseConfig cfg = parse_case(j);
+  try {
+    Simulation sim(cfg, build_model(cfg));
+    FAIL() << "overlapping contact partners were accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("contact.pairs[0]"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("overlap"), std::string::npos) << msg;
+  }
+  // Moved up to touch (bottom of "top" on the top of "b" at y = 3): accepted.
+  j["bodies"][1]["geometry"]["rectangle"] = json::parse("[2.0, 3.0, 4.0, 5.0]");
+  const CaseConfig ok = parse_case(j);
+  EXPECT_NO_THROW(Simulation(ok, build_model(ok)));
+}

@@ -1,7 +1,7 @@
 # Validation tests: each compares computed numbers with analytic or published references.
 foreach(case fem_patch lame_cylinder cantilever self_weight_column large_rotation newmark_energy
              bossak_dissipation remesh_invariance smoothing_two_zones
-             contact_patch disc_drop hertz incline_friction
+             contact_patch disc_drop hertz hertz_friction axisym_punch incline_friction
              body_body_impact)
   pfem_validation_test(${case} ${case}.cpp)
 endforeach()

@@ -101,7 +101,19 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     const int32_t g = global[k];
     pts[k] = X[g] - shrink[E[g]] * H[g] * normal[g];
   }
-  const std::vector<Triangle> tris = constrained_delaunay(pts, segments);
+  std::vector<SegmentCrossing> crossings;
+  const std::vector<Triangle> tris = constrained_delaunay(pts, segments, &crossings);
+  for (const SegmentCrossing& c : crossings) {
+    // The entities of the crossing constraint pieces; a crossing of two declared partners (or of
+    // a self-contact body with itself) is an overlap.
+    int32_t pair = -1;
+    for (std::size_t i = 0; i < c.ends.size() && pair < 0; ++i)
+      for (std::size_t j = i + 1; j < c.ends.size() && pair < 0; ++j) {
+        const int32_t ea = E[global[c.ends[i]]], eb = E[global[c.ends[j]]];
+        pair = pair_of[std::size_t(ea) * n_entities + eb];
+      }
+    if (pair >= 0) st.overlaps.push_back({c.at, pair});
+  }
 
   // Oriented boundary neighbours of every node (incoming and outgoing edge).
   std::unordered_map<int32_t, std::array<int32_t, 2>> prev_next;
@@ -127,9 +139,15 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
       return false;
     if (!made.emplace(edge_key(p, q1), 1).second) return true;  // already there
     el.gap0 = (X[p] - X[q1]).dot(el.normal) - pairs[pair].reference_gap;
+    // Axisymmetric: revolve at the mean radius of q1, q2 and the projection of p. For an apex
+    // above a base end (xi = 0 or 1) this is r_p +- h_c/3, which makes the element force
+    // pi h_c sigma (r_p +- h_c/3) the consistent integral of N_p 2 pi r over that half of the
+    // apex's contact area: the axisymmetric patch test is exact, including the node on the axis
+    // (r_p = 0, which the projection radius alone would give no weight).
     const double r_proj = (X[q1] + el.xi * d).x();
+    const double r_mean = (X[q1].x() + X[q2].x() + r_proj) / 3.0;
     el.weight = 0.5 * el.hc * el.hc *
-                (in.analysis == AnalysisType::Axisymmetric ? 2 * M_PI * r_proj : in.thickness);
+                (in.analysis == AnalysisType::Axisymmetric ? 2 * M_PI * r_mean : in.thickness);
     out.push_back(el);
     return true;
   };

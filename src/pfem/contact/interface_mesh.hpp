@@ -33,6 +33,13 @@ struct InterfaceStats {
   std::size_t rejected_reach = 0;    // circumradius > reach_alpha * h
   std::size_t rejected_projection = 0;  // p projects outside the extended base (App. II.B)
   std::size_t rejected_pair = 0;     // the two entities are not a declared pair
+  // Boundaries of a declared pair that cross (after the f*h shrink): the bodies overlap there
+  // and no interface element can hold them apart. One entry per crossing point.
+  struct Overlap {
+    Vec2 at = Vec2::Zero();
+    int32_t pair = -1;
+  };
+  std::vector<Overlap> overlaps;
 };
 
 struct InterfaceInput {

@@ -78,7 +78,7 @@ class RunWriter {
                 "total_mass,mesh_mass,kinetic_energy,strain_energy,gravity_potential,"
                 "external_work";
     history_ << ",contact_elements,active_contacts,sliding_contacts,max_penetration,"
-                "max_penetration_over_h";
+                "max_penetration_over_h,contact_overlaps";
     for (std::size_t k = 0; k < sim.model().dirichlet.size(); ++k)
       history_ << fmt::format(",bc{}_fx,bc{}_fy", k, k);
     for (const Tool& t : sim.model().tools)
@@ -98,8 +98,8 @@ class RunWriter {
                             E.mass, E.mesh_mass, E.kinetic, E.strain, E.gravity_potential,
                             E.external_work);
     const ContactStats& c = sim.contact_stats();
-    history_ << fmt::format(",{},{},{},{:.6g},{:.6g}", c.elements, c.active, c.sliding,
-                            c.max_penetration, c.max_penetration_ratio);
+    history_ << fmt::format(",{},{},{},{:.6g},{:.6g},{}", c.elements, c.active, c.sliding,
+                            c.max_penetration, c.max_penetration_ratio, c.overlaps);
     for (const Vec2& f : sim.reactions()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
     for (const Vec2& f : sim.tool_forces()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
     for (const Probe& p : sim.model().probes)

@@ -25,7 +25,8 @@ using Point = K::Point_2;
 }  // namespace
 
 std::vector<Triangle> constrained_delaunay(const std::vector<Vec2>& points,
-                                           const std::vector<std::array<int32_t, 2>>& segments) {
+                                           const std::vector<std::array<int32_t, 2>>& segments,
+                                           std::vector<SegmentCrossing>* crossings) {
   std::vector<Triangle> out;
   if (points.size() < 3) return out;
   Cdt cdt;
@@ -56,6 +57,25 @@ std::vector<Triangle> constrained_delaunay(const std::vector<Vec2>& points,
   }
   for (const auto& s : segments)
     if (handle[s[0]] != handle[s[1]]) cdt.insert_constraint(handle[s[0]], handle[s[1]]);
+  if (crossings) {
+    crossings->clear();
+    for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) {
+      if (v->info().id >= 0) continue;
+      SegmentCrossing c;
+      c.at = Vec2(v->point().x(), v->point().y());
+      auto e = cdt.incident_edges(v), end = e;
+      if (e != nullptr) do {
+          if (cdt.is_infinite(e) || !cdt.is_constrained(*e)) continue;
+          const auto f = e->first;
+          const int i = e->second;
+          // The edge is opposite vertex i of face f; its other end is the one that is not v.
+          const auto a = f->vertex(f->cw(i)), b = f->vertex(f->ccw(i));
+          const auto other = a == Cdt::Vertex_handle(v) ? b : a;
+          if (other->info().id >= 0) c.ends.push_back(other->info().id);
+        } while (++e != end);
+      crossings->push_back(std::move(c));
+    }
+  }
   out.reserve(cdt.number_of_faces());
   for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
     const int32_t a = f->vertex(0)->info().id, b = f->vertex(1)->info().id,

@@ -74,6 +74,18 @@ Simulation::Simulation(const CaseConfig& config, Model model)
   set_initial_masses();
   set_initial_acceleration();
   compute_energies();
+  // Contact partners that already overlap at t = 0 cannot be separated by the interface mesh:
+  // that is an input error (the geometry of the case), reported before anything runs.
+  build_interfaces();
+  interface_current_ = true;
+  if (!interface_overlaps_.empty()) {
+    const auto& o = interface_overlaps_.front();
+    const ContactPairConfig& pair = model_.contacts[o.pair];
+    throw InputError(fmt::format(
+        "{}: '{}' and '{}' overlap at t = 0 (their boundaries cross at {} point(s), the first "
+        "near ({:.6g}, {:.6g})): contact partners must start apart or touching",
+        pair.json_path, pair.a, pair.b, interface_overlaps_.size(), o.at.x(), o.at.y()));
+  }
 }
 
 std::size_t Simulation::free_particle_count() const {
@@ -96,8 +108,15 @@ void Simulation::remesh() {
     std::vector<Vec2> pts(ids.size());
     for (std::size_t k = 0; k < ids.size(); ++k) pts[k] = P.x[ids[k]];
     BodyMesh mesh;
-    if (keep_connectivity) {
-      // Keep the t = 0 connectivity (remeshing disabled); only boundary data is refreshed.
+    // A body in self-contact keeps its previous connectivity when the new alpha shape would weld
+    // two parts of its boundary together (see would_weld_self_contact).
+    if (!keep_connectivity) mesh = build_alpha_shape_mesh(pts, params);
+    const bool keep_old = keep_connectivity || (mesh_ever_built_ && has_self_contact(b) &&
+                                                would_weld_self_contact(body, pts, mesh));
+    if (keep_old) {
+      mesh = BodyMesh{};
+      // Keep the previous connectivity (remeshing disabled, or a self-contact weld avoided);
+      // only boundary data is refreshed.
       std::vector<int32_t> local(P.size(), -1);
       for (std::size_t k = 0; k < ids.size(); ++k) local[ids[k]] = static_cast<int32_t>(k);
       for (const Triangle& t : body.triangles)
@@ -105,8 +124,6 @@ void Simulation::remesh() {
       mesh.nodal_h.resize(ids.size());
       for (std::size_t k = 0; k < ids.size(); ++k) mesh.nodal_h[k] = P.h[ids[k]];
       extract_boundary(pts, mesh);
-    } else {
-      mesh = build_alpha_shape_mesh(pts, params);
     }
     body.triangles.clear();
     for (const Triangle& t : mesh.triangles) {
@@ -259,7 +276,20 @@ void Simulation::build_interfaces() {
                         Carried{{interface_[k].p, interface_[k].q1, interface_[k].q2},
                                 interface_sigma_t_[k]});
   }
-  interface_ = build_contact_interface(in);
+  InterfaceStats stats;
+  interface_ = build_contact_interface(in, &stats);
+  interface_overlaps_ = stats.overlaps;
+  if (!interface_overlaps_.empty() && increment_ > 0) {
+    const auto& o = interface_overlaps_.front();
+    const ContactPairConfig& pair = model_.contacts[o.pair];
+    warn_once("overlap:" + pair.json_path,
+              fmt::format("{}: '{}' and '{}' interpenetrate deeper than the shrink offset f h (their "
+                          "boundaries cross at {} point(s), the first near ({:.6g}, {:.6g})); no "
+                          "interface element can push them apart there. Raise normal_penalty, "
+                          "lower dt or refine; history.csv column contact_overlaps counts them",
+                          pair.json_path, pair.a, pair.b, interface_overlaps_.size(), o.at.x(),
+                          o.at.y()));
+  }
   // Elements that are new: interpolate the tangential stress carried by the particles.
   const Particles& P = model_.particles;
   interface_sigma_t_.assign(interface_.size(), 0.0);
@@ -495,6 +525,7 @@ StepReport Simulation::advance(double dt) {
     bool interface_symmetric = true;
     ContactStats cstats;
     cstats.elements = ni;
+    cstats.overlaps = interface_overlaps_.size();
     double pen_change = 0;
     for (std::size_t k = 0; k < ni; ++k) {
       const InterfaceElement& el = interface_[k];
@@ -648,11 +679,16 @@ StepReport Simulation::advance(double dt) {
       for (const auto& e : edges) {
         if (!(normal_force[e[0]] > 0 && normal_force[e[1]] > 0)) continue;
         const double L = (P.x[e[1]] - P.x[e[0]]).norm();
-        const double w = type == AnalysisType::Axisymmetric
-                             ? 2 * M_PI * 0.5 * (P.x[e[0]].x() + P.x[e[1]].x())
-                             : model_.thickness;
-        area[e[0]] += 0.5 * L * w;
-        area[e[1]] += 0.5 * L * w;
+        if (type == AnalysisType::Axisymmetric) {
+          // Consistent share of the revolved edge, integral of N_a 2 pi r ds (pi L^2 / 3 for a
+          // node on the axis, not half the edge's mean-radius area).
+          const double r0 = P.x[e[0]].x(), r1 = P.x[e[1]].x();
+          area[e[0]] += 2 * M_PI * L * (2 * r0 + r1) / 6.0;
+          area[e[1]] += 2 * M_PI * L * (r0 + 2 * r1) / 6.0;
+        } else {
+          area[e[0]] += 0.5 * L * model_.thickness;
+          area[e[1]] += 0.5 * L * model_.thickness;
+        }
       }
     };
     for (const Body& b : model_.bodies) add_edges(b.boundary_edges);
@@ -779,6 +815,81 @@ void Simulation::check_contact_time_step(double dt, double bossak_alpha) {
                           2 * M_PI / omega_dt, dt * ratio,
                           pair.normal_penalty * ratio * ratio));
   }
+}
+
+}  // namespace pfem
+
+namespace pfem {
+
+bool Simulation::has_self_contact(std::size_t body) const {
+  for (const ContactPairConfig& c : model_.contacts)
+    if (c.a_index == int(body) && c.b_index == int(body)) return true;
+  return false;
+}
+
+bool Simulation::would_weld_self_contact(const Body& body, const std::vector<Vec2>& pts,
+                                         const BodyMesh& mesh) const {
+  // A body in self-contact must not be welded across its own gaps by the alpha shape: when two
+  // parts of its boundary come within ~alpha h, new triangles fill the gap before (or while) the
+  // interface elements act. Such a triangle joins nodes that were far apart in the previous
+  // mesh, whereas a remeshing that flips diagonals or follows the flow joins nodes at most two
+  // edges apart and stays inside the previous mesh. A new triangle welds when one of its edges
+  // joins nodes more than two old edges apart (topological, so it also holds when the two sides
+  // touch or overlap slightly under the penalty), or when its three nodes were on the boundary
+  // and its centroid is outside the previous mesh (at the current positions). Dropping only the
+  // welding triangles is not enough: near the weld the Delaunay triangulation of the merged cloud
+  // also replaces triangles inside each part. So when any weld is found the caller keeps the
+  // previous connectivity for this increment and contact is left to the interface elements
+  // (monograph §3.4.2). Limitation: a strongly shearing flow can make a legitimate triangle join
+  // nodes three edges apart; the body then keeps its mesh until the flow relaxes or elements
+  // distort.
+  const Particles& P = model_.particles;
+  const auto& ids = body.particles;
+  std::unordered_map<int32_t, int32_t> local;
+  local.reserve(ids.size());
+  for (std::size_t k = 0; k < ids.size(); ++k) local.emplace(ids[k], int32_t(k));
+  std::vector<std::vector<int32_t>> adj(ids.size());
+  for (const Triangle& t : body.triangles)
+    for (int a = 0; a < 3; ++a) {
+      const int32_t u = local.at(t[a]), v = local.at(t[(a + 1) % 3]);
+      adj[u].push_back(v);
+      adj[v].push_back(u);
+    }
+  auto within_two = [&](int32_t u, int32_t v) {
+    for (int32_t w : adj[u]) {
+      if (w == v) return true;
+      for (int32_t z : adj[w])
+        if (z == v) return true;
+    }
+    return false;
+  };
+  auto inside_old_mesh = [&](const Vec2& c) {
+    auto cross = [](const Vec2& u, const Vec2& v) { return u.x() * v.y() - u.y() * v.x(); };
+    for (const Triangle& t : body.triangles) {
+      const Vec2 &a = P.x[t[0]], &b = P.x[t[1]], &d = P.x[t[2]];
+      const double s0 = cross(b - a, c - a), s1 = cross(d - b, c - b), s2 = cross(a - d, c - d);
+      if ((s0 >= 0 && s1 >= 0 && s2 >= 0) || (s0 <= 0 && s1 <= 0 && s2 <= 0)) return true;
+    }
+    return false;
+  };
+  auto sorted = [](Triangle t) {
+    std::sort(t.begin(), t.end());
+    return t;
+  };
+  std::vector<Triangle> old_set;
+  old_set.reserve(body.triangles.size());
+  for (const Triangle& t : body.triangles)
+    old_set.push_back(sorted({local.at(t[0]), local.at(t[1]), local.at(t[2])}));
+  std::sort(old_set.begin(), old_set.end());
+  for (const Triangle& t : mesh.triangles) {
+    if (std::binary_search(old_set.begin(), old_set.end(), sorted(t))) continue;  // unchanged
+    bool weld = false;
+    for (int a = 0; a < 3 && !weld; ++a) weld = !within_two(t[a], t[(a + 1) % 3]);
+    if (!weld && P.on_boundary[ids[t[0]]] && P.on_boundary[ids[t[1]]] && P.on_boundary[ids[t[2]]])
+      weld = !inside_old_mesh((pts[t[0]] + pts[t[1]] + pts[t[2]]) / 3.0);
+    if (weld) return true;
+  }
+  return false;
 }
 
 }  // namespace pfem

@@ -35,6 +35,7 @@ struct ContactStats {
   std::size_t sliding = 0;         // slipping (Coulomb) or viscous (Norton-Hoff)
   double max_penetration = 0;      // max -h_c eps_N over active elements, mm
   double max_penetration_ratio = 0;  // same, divided by the local h
+  std::size_t overlaps = 0;        // points where partner boundaries cross (no element there)
 };
 
 struct Energies {
@@ -107,11 +108,15 @@ class Simulation {
   std::vector<double> interface_eps_, interface_eps_prev_, interface_sigma_t_new_,
       interface_sigma_n_;
   std::vector<Vec6> interface_force_;
+  std::vector<InterfaceStats::Overlap> interface_overlaps_;
   double pen_change_ = 0;
   void build_interfaces();
   std::vector<Vec2> last_external_;   // external nodal forces of the last increment (work)
 
   void remesh();
+  bool has_self_contact(std::size_t body) const;
+  bool would_weld_self_contact(const Body& body, const std::vector<Vec2>& pts,
+                               const BodyMesh& mesh) const;
   std::vector<std::string> warnings_, warning_keys_;
   void warn_once(const std::string& key, const std::string& message);
   // omega_c dt above which the trapezoidal rule no longer resolves the contact oscillation
