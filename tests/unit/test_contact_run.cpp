@@ -758,3 +758,52 @@ TEST(ContactRun, NewtonConvergesQuadraticallyOnceTheContactSetIsFixed) {
   EXPECT_GE(orders(res, k_fixed, "newton: residual order log r_{k+1} / log r_k"), 1u);
   EXPECT_GE(orders(corr, k_fixed + 1, "newton: correction order log d_{k+1} / log d_k"), 1u);
 }
+
+// =============================================================================================
+// 6. Axisymmetric patch test: two stacked cylinders r in [0, 2] (coincident nodes on the contact
+// plane z = 1), uniform pressure q on the top, base on rollers, u_r = 0 on the axis. The exact
+// solution is uniform uniaxial stress, so the contact pressure is q at every contact node,
+// including the node on the axis, and the penetration is q h_c / K_N. The interface weight
+// (revolved at the mean radius of q1, q2 and the apex projection) makes each element's force
+// the consistent integral of N_p 2 pi r over its half of the apex's contact ring, and the
+// nodal pressure divides by the consistent ring area (pi h^2 / 3 on the axis).
+TEST(ContactRun, AxisymmetricPatchTransmitsUniformPressureExactly) {
+  const double q = 0.04, KN = 1e6, h = 0.5;
+  const json j = json::parse(R"({
+    "analysis": {"type": "axisymmetric"},
+    "time": {"scheme": "quasi_static", "dt": 1.0, "end_time": 1.0},
+    "newton": {"residual_tolerance": 1e-12},
+    "materials": {"m": {"type": "linear_elastic", "E": 100.0, "nu": 0.3, "density": 1.0}},
+    "bodies": [
+      {"name": "upper", "material": "m", "geometry": {"rectangle": [0, 1, 2, 2], "spacing": 0.5, "fill": "regular"}},
+      {"name": "lower", "material": "m", "geometry": {"rectangle": [0, 0, 2, 1], "spacing": 0.5, "fill": "regular"}}],
+    "boundary_conditions": [
+      {"select": {"segment": [0, 0, 2, 0]}, "type": "fixed", "components": ["y"]},
+      {"select": {"segment": [0, 0, 0, 2]}, "type": "fixed", "components": ["x"]}],
+    "loads": [{"type": "pressure", "select": {"body": "upper", "segment": [0, 2, 2, 2]}, "value": 0.04}],
+    "contact": {"pairs": [{"bodies": ["upper", "lower"], "normal_penalty": 1e6, "shrink_factor": 0.1}]},
+    "output": {"progress": false, "vtu": false}})");
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  ASSERT_TRUE(sim.advance(1.0).converged);
+  const Particles& P = sim.model().particles;
+  double worst = 0, axis_p = -1;
+  int nodes = 0;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    if (std::abs(P.x0[i].y() - 1.0) > 1e-9) continue;
+    ++nodes;
+    worst = std::max(worst, std::abs(P.contact_pressure[i] / q - 1));
+    if (P.x0[i].x() == 0.0 && P.body[i] == 1) axis_p = P.contact_pressure[i];
+  }
+  note("axisymmetric patch: contact nodes", nodes);
+  note("axisymmetric patch: max |p / q - 1|", worst, "(0)");
+  note("axisymmetric patch: axis node pressure / q", axis_p / q, "(1)");
+  note("axisymmetric patch: max penetration [mm]", sim.contact_stats().max_penetration,
+       "(q h / K_N = 2e-8)");
+  EXPECT_EQ(nodes, 10);  // 5 nodes on each side of z = 1
+  // The discrete solution is exact up to the linear solve and the penalty compliance, which
+  // changes the contact pressure by O(q / K_N) relative: 1e-8.
+  EXPECT_LT(worst, 1e-8);
+  EXPECT_NEAR(axis_p / q, 1.0, 1e-8);
+  EXPECT_NEAR(sim.contact_stats().max_penetration, q * h / KN, 1e-3 * q * h / KN);
+}
