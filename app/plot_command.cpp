@@ -6,22 +6,17 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
-#include <numeric>
 #include <set>
 
 namespace pfem::cli {
 namespace {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 
 constexpr int kExitOk = 0, kExitInput = 2;
 
@@ -36,16 +31,6 @@ std::string escape_text(const std::string& s) {  // literal text for PLplot ('#'
 
 bool valid_style(const std::string& s) {
   return s == "line" || s == "points" || s == "line+points";
-}
-
-void sort_by_x(Curve& c) {
-  std::vector<std::size_t> order(c.x.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return c.x[a] < c.x[b]; });
-  std::vector<double> x(order.size()), y(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) x[k] = c.x[order[k]], y[k] = c.y[order[k]];
-  c.x = std::move(x);
-  c.y = std::move(y);
 }
 
 // "a,b,c,d" with empty or "auto" entries meaning automatic (NaN).
@@ -123,137 +108,16 @@ PlotSpec spec_from_arguments(const PlotCommandOptions& o) {
     for (const auto& col : o.y) {
       const std::size_t k = spec.curves.size();
       const std::string shown = clash ? file : fs::path(file).filename().string();
-      Curve c = curve_from_csv(table, o.x, col,
-                               o.labels.empty() ? escape_text(shown + ":" + col) : o.labels[k]);
+      // An empty --label entry keeps the default label (only spec mode's "" hides a curve).
+      const bool given = !o.labels.empty() && !o.labels[k].empty();
+      Curve c = curve_from_csv(table, o.x, col, given ? o.labels[k] : escape_text(shown + ":" + col));
       if (!o.styles.empty()) c.style = o.styles.size() == 1 ? o.styles[0] : o.styles[k];
-      if (o.sort) sort_by_x(c);
+      if (o.sort) sort_curve_by_x(c);
       spec.curves.push_back(std::move(c));
     }
   }
   spec.xlabel = escape_text(o.x);
   if (o.y.size() == 1) spec.ylabel = escape_text(o.y[0]);
-  return spec;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Spec mode
-
-class SpecReader {
- public:
-  explicit SpecReader(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void fail(const std::string& where, const std::string& what) const {
-    throw InputError(fmt::format("{}: {}{}{}", file_, where, where.empty() ? "" : ": ", what));
-  }
-
-  void check_keys(const json& obj, const std::string& where, std::initializer_list<const char*> known) const {
-    if (!obj.is_object()) fail(where, "expected an object");
-    for (const auto& item : obj.items()) {
-      bool ok = false;
-      for (const char* k : known) ok |= item.key() == k;
-      if (!ok) {
-        std::string list;
-        for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
-        fail(join(where, item.key()), "unknown key (known: " + list + ")");
-      }
-    }
-  }
-
-  static std::string join(const std::string& where, const std::string& key) {
-    return where.empty() ? key : where + "." + key;
-  }
-
-  std::optional<std::string> string(const json& obj, const std::string& where, const char* key) const {
-    if (!obj.contains(key)) return std::nullopt;
-    const json& v = obj.at(key);
-    if (!v.is_string()) fail(join(where, key), "expected a string");
-    return v.get<std::string>();
-  }
-  std::optional<bool> boolean(const json& obj, const std::string& where, const char* key) const {
-    if (!obj.contains(key)) return std::nullopt;
-    const json& v = obj.at(key);
-    if (!v.is_boolean()) fail(join(where, key), "expected true or false");
-    return v.get<bool>();
-  }
-  std::optional<int> integer(const json& obj, const std::string& where, const char* key) const {
-    if (!obj.contains(key)) return std::nullopt;
-    const json& v = obj.at(key);
-    if (!v.is_number_integer()) fail(join(where, key), "expected an integer");
-    return v.get<int>();
-  }
-
- private:
-  std::string file_;
-};
-
-PlotSpec spec_from_json(const std::string& spec_path) {
-  std::ifstream is(spec_path);
-  if (!is) throw InputError(fmt::format("{}: cannot open file", spec_path));
-  json root;
-  try {
-    root = json::parse(is);
-  } catch (const json::parse_error& e) {
-    throw InputError(fmt::format("{}: invalid JSON: {}", spec_path, e.what()));
-  }
-  const SpecReader rd(spec_path);
-  rd.check_keys(root, "", {"title", "xlabel", "ylabel", "logx", "logy", "range", "width", "height",
-                           "file", "x", "style", "sort", "curves"});
-  PlotSpec spec;
-  spec.title = rd.string(root, "", "title").value_or("");
-  spec.xlabel = rd.string(root, "", "xlabel").value_or("");
-  spec.ylabel = rd.string(root, "", "ylabel").value_or("");
-  spec.logx = rd.boolean(root, "", "logx").value_or(false);
-  spec.logy = rd.boolean(root, "", "logy").value_or(false);
-  if (auto w = rd.integer(root, "", "width")) spec.width = *w;
-  if (auto h = rd.integer(root, "", "height")) spec.height = *h;
-  if (root.contains("range")) {
-    const json& r = root.at("range");
-    if (!r.is_array() || r.size() != 4)
-      rd.fail("range", "expected [xmin, xmax, ymin, ymax] (null entries automatic)");
-    std::array<double, 4> v{};
-    for (int i = 0; i < 4; ++i) {
-      if (r[i].is_null()) v[i] = std::numeric_limits<double>::quiet_NaN();
-      else if (r[i].is_number()) v[i] = r[i].get<double>();
-      else rd.fail(fmt::format("range[{}]", i), "expected a number or null");
-    }
-    spec.range = v;
-  }
-  const auto default_file = rd.string(root, "", "file");
-  const auto default_x = rd.string(root, "", "x");
-  const std::string default_style = rd.string(root, "", "style").value_or("line");
-  if (!valid_style(default_style)) rd.fail("style", "expected line, points or line+points");
-  const bool default_sort = rd.boolean(root, "", "sort").value_or(false);
-
-  if (!root.contains("curves") || !root.at("curves").is_array() || root.at("curves").empty())
-    rd.fail("curves", "expected a non-empty array of curves");
-  const fs::path base = fs::path(spec_path).parent_path();
-  TableCache cache;
-  const json& curves = root.at("curves");
-  for (std::size_t i = 0; i < curves.size(); ++i) {
-    const std::string where = fmt::format("curves[{}]", i);
-    const json& cj = curves[i];
-    rd.check_keys(cj, where, {"file", "x", "y", "label", "style", "colour", "color", "sort"});
-    const auto file = rd.string(cj, where, "file") ? rd.string(cj, where, "file") : default_file;
-    if (!file) rd.fail(where, "no 'file' (give it here or at the top level)");
-    const auto x = rd.string(cj, where, "x") ? rd.string(cj, where, "x") : default_x;
-    if (!x) rd.fail(where, "no 'x' column (give it here or at the top level)");
-    const auto y = rd.string(cj, where, "y");
-    if (!y) rd.fail(where, "no 'y' column");
-    const fs::path p = fs::path(*file).is_absolute() || base.empty() ? fs::path(*file) : base / *file;
-    Curve c;
-    try {
-      c = curve_from_csv(cache.get(p.string()), *x, *y, rd.string(cj, where, "label").value_or(""));
-    } catch (const InputError& e) {
-      rd.fail(where, e.what());
-    }
-    c.style = rd.string(cj, where, "style").value_or(default_style);
-    if (!valid_style(c.style)) rd.fail(where + ".style", "expected line, points or line+points");
-    if (auto col = rd.integer(cj, where, "colour")) c.colour = *col;
-    else if (auto col2 = rd.integer(cj, where, "color")) c.colour = *col2;
-    if (c.colour < -1) rd.fail(where + ".colour", "expected -1 (automatic) or a palette index >= 0");
-    if (rd.boolean(cj, where, "sort").value_or(default_sort)) sort_by_x(c);
-    spec.curves.push_back(std::move(c));
-  }
   return spec;
 }
 
@@ -287,9 +151,9 @@ int run_plot_command(const PlotCommandOptions& o) {
     if (!o.spec.empty()) {
       if (!o.files.empty() || !o.x.empty() || !o.y.empty() || !o.labels.empty() || !o.styles.empty())
         throw InputError("plot: --spec cannot be combined with CSV files, --x, --y, --label or --style");
-      spec = spec_from_json(o.spec);
+      spec = read_plot_spec(o.spec);
       if (o.sort)
-        for (auto& c : spec.curves) sort_by_x(c);
+        for (auto& c : spec.curves) sort_curve_by_x(c);
     } else {
       spec = spec_from_arguments(o);
     }

@@ -1041,3 +1041,13 @@ TEST(CaseFile, SpacingFieldCannotBeCombinedWithMsh) {
   }
   fs::remove_all(dir);
 }
+
+TEST(CaseFile, UnknownPngFieldIsAnErrorNamingItsPath) {
+  json j = minimal();
+  j["output"] = json::parse(R"({"png": {"field": "displacement"}})");
+  const std::string msg = error_of(j);
+  EXPECT_NE(msg.find("output.png.field"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("displacement"), std::string::npos) << msg;
+  j["output"]["png"]["field"] = "contact_pressure";
+  EXPECT_EQ(error_of(j), "<no error>");
+}

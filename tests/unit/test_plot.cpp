@@ -341,3 +341,69 @@ TEST(CsvTable, MalformedFiles) {
     EXPECT_NE(std::string(e.what()).find("ragged2.csv:3"), std::string::npos) << e.what();
   }
 }
+
+// An absent label gives "file:column"; an explicit one is kept, even when it is empty, and an
+// empty label keeps the curve out of the legend.
+TEST(CsvTable, CurveLabelDefaultsOnlyWhenAbsent) {
+  const fs::path p = write_text("labels.csv", "t,a#b\n0,1\n1,2\n");
+  const CsvTable t = read_csv_table(p.string());
+  EXPECT_EQ(curve_from_csv(t, "t", "a#b").label, "labels.csv:a##b");  // '#' escaped for PLplot
+  EXPECT_EQ(curve_from_csv(t, "t", "a#b", std::nullopt).label, "labels.csv:a##b");
+  EXPECT_EQ(curve_from_csv(t, "t", "a#b", std::string()).label, "");
+  EXPECT_EQ(curve_from_csv(t, "t", "a#b", std::string("mine")).label, "mine");
+
+  PlotSpec spec;
+  spec.curves = {curve_from_csv(t, "t", "a#b", std::string()), curve_from_csv(t, "t", "a#b"),
+                 curve_from_csv(t, "t", "a#b", std::string())};
+  EXPECT_EQ(legend_entries(spec), std::vector<std::size_t>{1});
+}
+
+// docs/plotting.md, spec mode: `"label": ""` leaves the curve out of the legend, a curve without
+// "label" is listed as "file:y".
+TEST(PlotSpecFile, EmptyLabelIsUnlistedAndMissingLabelDefaults) {
+  write_text("spec_data.csv", "time,ke,se\n0,0,0\n1,1,2\n2,4,3\n");
+  const fs::path spec_path = write_text("labels_spec.json", R"({
+    "file": "spec_data.csv", "x": "time",
+    "curves": [
+      {"y": "ke", "label": ""},
+      {"y": "se"},
+      {"y": "se", "label": "strain"}
+    ]})");
+  const PlotSpec spec = read_plot_spec(spec_path.string());
+  ASSERT_EQ(spec.curves.size(), 3u);
+  EXPECT_EQ(spec.curves[0].label, "");
+  EXPECT_EQ(spec.curves[1].label, "spec_data.csv:se");
+  EXPECT_EQ(spec.curves[2].label, "strain");
+  EXPECT_EQ(legend_entries(spec), (std::vector<std::size_t>{1, 2}));
+  EXPECT_EQ(spec.curves[0].y, (std::vector<double>{0, 1, 4}));  // the unlisted curve is still drawn
+
+  if (kHavePlplot) {
+    const fs::path out = scratch_dir() / "labels_spec.png";
+    write_curve_png(out.string(), spec);
+    EXPECT_TRUE(has_png_signature(out));
+  }
+}
+
+TEST(PlotSpecFile, ErrorsNameSpecFileAndKey) {
+  write_text("spec_err.csv", "x,y\n0,1\n");
+  const fs::path bad_label = write_text("bad_label.json",
+                                        R"({"file": "spec_err.csv", "x": "x", "curves": [{"y": "y", "label": 3}]})");
+  try {
+    read_plot_spec(bad_label.string());
+    FAIL() << "numeric label accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad_label.json"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("curves[0].label"), std::string::npos) << msg;
+  }
+  const fs::path bad_column = write_text("bad_column.json",
+                                         R"({"file": "spec_err.csv", "x": "x", "curves": [{"y": "z"}]})");
+  try {
+    read_plot_spec(bad_column.string());
+    FAIL() << "missing column accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("curves[0]"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("'z'"), std::string::npos) << msg;
+  }
+}

@@ -85,10 +85,7 @@ json punch_case(const PunchSetup& s) {
   punch.push_back({0.0, kHf + kHp});
   // Fine along the interface to a little beyond the punch radius (the fillet, which rises 10 mm,
   // stays within the slowly coarsening zone).
-  const json field = {{"segment", {0.0, kHf, kRp + 5, kHf}},
-                      {"min", s.hc},
-                      {"growth", s.growth},
-                      {"max", s.max_s}};
+  const json field = validation::graded_spacing(0.0, kHf, kRp + 5, kHf, s.hc, s.growth, s.max_s);
   const json friction = s.mu > 0 ? json{{"law", "coulomb"}, {"mu", s.mu}}
                                  : json{{"law", "frictionless"}};
   return {
@@ -180,17 +177,12 @@ PunchRun run_punch(const PunchSetup& s, const std::string& tag) {
     out.max_penetration = std::max(out.max_penetration, cs.max_penetration);
     out.max_sliding = std::max(out.max_sliding, cs.sliding);
   };
-  RunOptions opt;
-  opt.progress = false;
-  opt.quiet = true;
-  const RunResult r = run_simulation(cfg, opt, sample);
+  const RunResult r = validation::run_quiet(cfg, sample);
   out.completed = r.completed && !out.profile.empty();
   out.message = r.message;
   out.increments = r.increments, out.cutbacks = r.cutbacks, out.newton = r.newton_iterations;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  fmt::print("run {}: {} particles, {} increments ({} cutbacks, {} Newton iterations), {:.1f} s{}\n",
-             tag, out.particles, r.increments, r.cutbacks, r.newton_iterations, out.seconds,
-             r.completed ? "" : ", FAILED: " + r.message);
+  validation::print_run_summary(tag, out.particles, r, out.seconds);
   return out;
 }
 

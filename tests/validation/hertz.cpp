@@ -7,6 +7,9 @@
 //   E* = 2 E1 E2 / (E2 (1 - nu1^2) + E1 (1 - nu2^2)),   a = sqrt(8 F R / (pi E*)),
 //   p_max = sqrt(F E* / (2 pi R)),   p(x) = p_max sqrt(1 - (x/a)^2),
 // F being the load per unit thickness of the FULL cylinder (twice the half-model force).
+// Data, case, Hertz formulas and profile fit are shared with validation.hertz_friction
+// (hertz_setup.hpp).
+#include "hertz_setup.hpp"
 #include "pfem/model/model.hpp"
 #include "validation_support.hpp"
 
@@ -19,32 +22,11 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kR = 50.0;                 // mm, cylinder radius
-constexpr double kE1 = 210000, kNu1 = 0.3;  // steel cylinder
-constexpr double kE2 = 70000, kNu2 = 0.3;   // aluminium block
-constexpr double kF = 35000.0;              // N per mm thickness, full cylinder
-constexpr double kKn = 1e6;                 // MPa, normal penalty
-// Spacing along the contact zone. The penalty lets the bodies overlap by sigma_N h_c / K_N, so
-// the required max penetration of 1e-3 mm at p_max = 3585 MPa needs h_c < 0.28 mm. Finer still
-// because the outermost loaded node carries an exaggerated nodal pressure (its force is divided
-// by half of one edge only, see the report): its weight in the RMS over x < a falls like
-// sqrt(h / a), and at h = 0.25 mm it alone pushed the RMS to 6 % of p_max. 0.1 mm gives 62 nodes
-// over the half-width and still runs in a few seconds thanks to the grading.
-constexpr double kHc = 0.1;
-// Spacing growth away from the contact zone (mm per mm), capped at kMaxBlock / kMaxCylinder.
-constexpr double kGrowth = 0.1, kMaxBlock = 8.0, kMaxCylinder = 6.0;
-
-struct HertzRef {
-  double e_star, a, p_max;
-};
-
-HertzRef hertz() {
-  HertzRef h;
-  h.e_star = 2 * kE1 * kE2 / (kE2 * (1 - kNu1 * kNu1) + kE1 * (1 - kNu2 * kNu2));
-  h.a = std::sqrt(8 * kF * kR / (M_PI * h.e_star));
-  h.p_max = std::sqrt(kF * h.e_star / (2 * M_PI * kR));
-  return h;
-}
+namespace hz = validation::hertz;
+using hz::kF;
+using hz::kHc;
+using hz::kKn;
+using hz::kR;
 
 struct ProfilePoint {
   double x, p;
@@ -61,108 +43,12 @@ struct HertzRun {
   std::vector<std::array<double, 4>> history;  // per increment: t, load factor, a_fit, p_peak
 };
 
-// Case for a half block W x H (x in [0, W], y in [-H, 0]).
-json hertz_case(double W, double H) {
-  const HertzRef ref = hertz();
-  // The right half of the disc, counter-clockwise from the contact point: 720 pieces over the
-  // half circle, so that the polygon's own chord error (~1e-4 mm) is far below the gaps that
-  // matter (a^2 / 2R = 0.39 mm at the contact edge).
-  json disc = json::array();
-  const int n = 720;
-  for (int k = 0; k <= n; ++k) {
-    const double t = -M_PI / 2 + M_PI * k / n;
-    const double x = (k == 0 || k == n) ? 0.0 : kR * std::cos(t);
-    disc.push_back({x, kR + kR * std::sin(t)});
-  }
-  // Fine along the contact zone (up to 1.4 a, beyond the contact edge), coarsening away from it.
-  const double xc = 1.4 * ref.a;
-  const double yc = kR - std::sqrt(kR * kR - xc * xc);  // the arc's height at xc
-  json j = {
-      {"title", "Hertz cylinder on block"},
-      {"analysis", {{"type", "plane_strain"}, {"thickness", 1.0}}},
-      {"time", {{"scheme", "quasi_static"}, {"dt", 0.1}, {"end_time", 1.0}}},
-      {"materials",
-       {{"steel", {{"E", kE1}, {"nu", kNu1}, {"density", 7.85}}},
-        {"aluminium", {{"E", kE2}, {"nu", kNu2}, {"density", 2.7}}}}},
-      {"bodies",
-       {{{"name", "cylinder"},
-         {"material", "steel"},
-         {"geometry",
-          {{"polygon", disc},
-           {"spacing_field",
-            {{"segment", {0.0, 0.0, xc, yc}},
-             {"min", kHc},
-             {"growth", kGrowth},
-             {"max", kMaxCylinder}}}}}},
-        {{"name", "block"},
-         {"material", "aluminium"},
-         {"geometry",
-          {{"rectangle", {0.0, -H, W, 0.0}},
-           {"spacing_field",
-            {{"segment", {0.0, 0.0, xc, 0.0}},
-             {"min", kHc},
-             {"growth", kGrowth},
-             {"max", kMaxBlock}}}}}}}},
-      {"boundary_conditions",
-       {// Symmetry plane x = 0 of both bodies.
-        {{"select", {{"segment", {0.0, -H, 0.0, 2 * kR}}}},
-         {"type", "fixed"},
-         {"components", {"x"}}},
-        // Clamped block bottom.
-        {{"select", {{"segment", {0.0, -H, W, -H}}}}, {"type", "fixed"}}}},
-      {"loads",
-       {{{"type", "point_force"},
-         {"select", {{"body", "cylinder"}, {"nearest", {0.0, 2 * kR}}}},
-         {"value", {0.0, -0.5 * kF}},  // half model: half of the line load
-         {"ramp", {{0.0, 0.0}, {1.0, 1.0}}}}}},
-      {"contact",
-       {{"pairs",
-         {{{"bodies", {"cylinder", "block"}},
-           {"normal_penalty", kKn},
-           {"shrink_factor", 0.25},
-           {"friction", {{"law", "frictionless"}}}}}}}},
-      {"output", {{"progress", false}, {"vtu", false}}},
-  };
-  return j;
-}
-
-struct ProfileFit {
-  double a_fit = 0;   // half-width from the least-squares fit of p^2 = A - B x^2
-  double p_fit = 0;   // sqrt(A)
-  double a_zero = 0;  // where the linearly interpolated pressure first reaches zero
-  double p_peak = 0;  // pressure at the axis node (x = 0)
-};
-
-// The Hertz profile is p^2 = p_max^2 (1 - x^2 / a^2): linear in x^2. The fit uses the loaded
-// nodes except the outermost one, whose tributary length straddles the contact edge (its
-// pressure is a force over a partly unloaded length).
-ProfileFit fit_profile(const std::vector<ProfilePoint>& prof) {
-  ProfileFit f;
-  if (prof.empty()) return f;
-  f.p_peak = prof.front().p;
-  std::size_t last = 0;  // last node with a positive pressure
-  while (last + 1 < prof.size() && prof[last + 1].p > 0) ++last;
-  f.a_zero = last + 1 < prof.size() ? prof[last + 1].x : prof[last].x;
-  double s1 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t k = 0; k < last; ++k) {
-    const double X = prof[k].x * prof[k].x, Y = prof[k].p * prof[k].p;
-    s1 += 1, sx += X, sy += Y, sxx += X * X, sxy += X * Y;
-  }
-  const double det = s1 * sxx - sx * sx;
-  if (s1 < 3 || det <= 0) return f;
-  const double slope = (s1 * sxy - sx * sy) / det, A = (sy - slope * sx) / s1;
-  if (A > 0 && slope < 0) {
-    f.p_fit = std::sqrt(A);
-    f.a_fit = std::sqrt(A / -slope);
-  }
-  return f;
-}
-
 HertzRun run_hertz(double W, double H, const std::string& tag) {
   const auto t0 = std::chrono::steady_clock::now();
-  const CaseConfig cfg = validation::case_from_json(hertz_case(W, H));
+  const CaseConfig cfg =
+      validation::case_from_json(hz::case_json(W, H, "Hertz cylinder on block"));
   HertzRun out;
-  const int cyl = 0, blk = 1;
+  const int cyl = hz::kCylinder, blk = hz::kBlock;
   auto sample = [&](const Simulation& sim, const StepReport&) {
     const Particles& P = sim.model().particles;
     out.particles = P.size();
@@ -186,21 +72,15 @@ HertzRun run_hertz(double W, double H, const std::string& tag) {
           0.5 * (out.block[k].p + out.block[k + 1].p) * (out.block[k + 1].x - out.block[k].x);
     out.max_penetration = std::max(out.max_penetration, sim.contact_stats().max_penetration);
     ++out.increments;
-    const ProfileFit fit = fit_profile(out.block);
+    const hz::ProfileFit fit = hz::fit_profile(out.block);
     // The ramp [[0, 0], [1, 1]] makes the load factor equal to t.
     out.history.push_back({sim.time(), sim.time(), fit.a_fit, fit.p_peak});
   };
-  RunOptions opt;
-  opt.progress = false;
-  opt.quiet = true;
-  const RunResult r = run_simulation(cfg, opt, sample);
+  const RunResult r = validation::run_quiet(cfg, sample);
   out.completed = r.completed;
   out.message = r.message;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  fmt::print(
-      "run {}: {} particles, {} increments ({} cutbacks, {} Newton iterations), {:.1f} s{}\n", tag,
-      out.particles, r.increments, r.cutbacks, r.newton_iterations, out.seconds,
-      r.completed ? "" : ", FAILED: " + r.message);
+  validation::print_run_summary(tag, out.particles, r, out.seconds);
   return out;
 }
 
@@ -208,7 +88,7 @@ HertzRun run_hertz(double W, double H, const std::string& tag) {
 
 TEST(Validation, Hertz) {
   validation::ResultTable table;
-  const HertzRef ref = hertz();
+  const hz::Reference ref = hz::reference();
   // The formulas must reproduce the textbook figures quoted in SPEC §5 (6.21 mm, 3585 MPa) to
   // their printed precision.
   table.note("E* = 2 E1 E2 / (E2 (1 - nu1^2) + E1 (1 - nu2^2)) [MPa]", ref.e_star);
@@ -224,9 +104,7 @@ TEST(Validation, Hertz) {
 
   std::ofstream csv(validation::output_dir() / "pressure_profile.csv");
   csv << "block,body,x_mm,p_computed_MPa,p_hertz_MPa\n";
-  auto hertz_p = [&](double x) {
-    return std::abs(x) < ref.a ? ref.p_max * std::sqrt(1 - (x / ref.a) * (x / ref.a)) : 0.0;
-  };
+  auto hertz_p = [&](double x) { return hz::pressure(ref, x); };
   for (const auto& [name, run] :
        {std::pair<const char*, const HertzRun*>{"100x50", &small}, {"200x100", &large}}) {
     for (const auto& q : run->block)
@@ -245,7 +123,7 @@ TEST(Validation, Hertz) {
          << ref.p_max * std::sqrt(h[1]) << "\n";
   }
 
-  const ProfileFit fs = fit_profile(small.block), fl = fit_profile(large.block);
+  const hz::ProfileFit fs = hz::fit_profile(small.block), fl = hz::fit_profile(large.block);
   table.note("block 100x50: half-width a from the fit [mm]", fs.a_fit);
   table.note("block 100x50: peak pressure at x = 0 [MPa]", fs.p_peak);
   table.note("block 100x50: particles", double(small.particles));
@@ -284,8 +162,7 @@ TEST(Validation, Hertz) {
   table.note("contact nodes with x < a", count);
   {
     // The same RMS without the outermost loaded node, to show how much of it is the edge node.
-    std::size_t last = 0;
-    while (last + 1 < large.block.size() && large.block[last + 1].p > 0) ++last;
+    const std::size_t last = hz::outermost_loaded(large.block);
     double sq2 = 0;
     int n2 = 0;
     for (std::size_t k = 0; k < last; ++k)
@@ -300,7 +177,7 @@ TEST(Validation, Hertz) {
   }
 
   // The cylinder side carries the same pressure (action and reaction through the interface).
-  const ProfileFit fc = fit_profile(large.cylinder);
+  const hz::ProfileFit fc = hz::fit_profile(large.cylinder);
   table.note("cylinder side: peak pressure at x = 0 [MPa]", fc.p_peak);
   table.note("cylinder side: half-width a from the fit [mm]", fc.a_fit);
   double sqc = 0;

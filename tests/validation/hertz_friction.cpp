@@ -1,9 +1,9 @@
 // validation.hertz_friction — SPEC §5 table, "Hertz cylinder on block (§3.5.2)" with Coulomb
 // friction mu = 0.1 (K_N = 1e6 MPa, K_T = 1e3 MPa, f = 0.25, 10 quasi-static increments).
-// Same half model, graded particle spacing, load and contact pair as validation.hertz (copied
-// here, see hertz.cpp for the choice of h_c and of the block size): the right half of a steel
-// disc R = 50 mm pressed onto an aluminium block by 17.5 kN (half of F = 35 kN/mm), block bottom
-// clamped, u_x = 0 on the symmetry plane x = 0.
+// Same half model, graded particle spacing, load and contact pair as validation.hertz (shared
+// in hertz_setup.hpp, with the choice of h_c; hertz.cpp shows the block is large enough): the
+// right half of a steel disc R = 50 mm pressed onto an aluminium block by 17.5 kN (half of
+// F = 35 kN/mm), block bottom clamped, u_x = 0 on the symmetry plane x = 0.
 //
 // Reference (Johnson, Contact Mechanics, §5.3; Spence 1975): with dissimilar elastic constants
 // the normal pressure pulls the two surfaces inwards by different amounts, measured by Dundurs'
@@ -30,6 +30,7 @@
 // node's active elements. "sigma_n_mean" and "shear" in the CSV are the weight-averaged
 // |sigma_N| and R.e over those elements (e = block tangent, +x); "p_mu*" is P.contact_pressure
 // (normal force / tributary length, the quantity of validation.hertz).
+#include "hertz_setup.hpp"
 #include "pfem/contact/interface_kernel.hpp"
 #include "pfem/io/curve_plot.hpp"
 #include "pfem/model/model.hpp"
@@ -47,11 +48,7 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kR = 50.0;                 // mm, cylinder radius
-constexpr double kE1 = 210000, kNu1 = 0.3;  // steel cylinder
-constexpr double kE2 = 70000, kNu2 = 0.3;   // aluminium block
-constexpr double kF = 35000.0;              // N per mm thickness, full cylinder
-constexpr double kKn = 1e6;                 // MPa, normal penalty (SPEC)
+namespace hz = validation::hertz;
 constexpr double kKt = 1e3;                 // MPa, tangential penalty (SPEC)
 // Stiff tangential penalty for the rigid-stick limit of the reference (see the test body):
 // K_T / (2 h_c) = 5e5 MPa/mm, 26 times the bodies' E* / a; K_T = 1e6 moves c / a by 0.03 only
@@ -60,87 +57,6 @@ constexpr double kKtStiff = 1e5;
 constexpr double kMu = 0.1;                 // Coulomb coefficient (SPEC)
 // Block 200 x 100 mm: validation.hertz shows that halving it moves a and p_max by < 1 %.
 constexpr double kW = 200, kH = 100;
-// Spacing along the contact zone, growth away from it and caps (as in validation.hertz).
-constexpr double kHc = 0.1;
-constexpr double kGrowth = 0.1, kMaxBlock = 8.0, kMaxCylinder = 6.0;
-constexpr int kCyl = 0, kBlk = 1;
-
-struct HertzRef {
-  double e_star, a, p_max, beta;
-};
-
-HertzRef hertz() {
-  HertzRef h;
-  h.e_star = 2 * kE1 * kE2 / (kE2 * (1 - kNu1 * kNu1) + kE1 * (1 - kNu2 * kNu2));
-  h.a = std::sqrt(8 * kF * kR / (M_PI * h.e_star));
-  h.p_max = std::sqrt(kF * h.e_star / (2 * M_PI * kR));
-  const double G1 = kE1 / (2 * (1 + kNu1)), G2 = kE2 / (2 * (1 + kNu2));
-  h.beta = ((1 - 2 * kNu1) / G1 - (1 - 2 * kNu2) / G2) /
-           (2 * ((1 - kNu1) / G1 + (1 - kNu2) / G2));
-  return h;
-}
-
-json hertz_case(double mu, double kt) {
-  const HertzRef ref = hertz();
-  // Right half of the disc, counter-clockwise from the contact point (720 chords on the half
-  // circle: chord error ~1e-4 mm, far below the gaps a^2 / 2R ~ 0.39 mm that matter).
-  json disc = json::array();
-  const int n = 720;
-  for (int k = 0; k <= n; ++k) {
-    const double t = -M_PI / 2 + M_PI * k / n;
-    const double x = (k == 0 || k == n) ? 0.0 : kR * std::cos(t);
-    disc.push_back({x, kR + kR * std::sin(t)});
-  }
-  const double xc = 1.4 * ref.a;  // fine spacing up to beyond the contact edge
-  const double yc = kR - std::sqrt(kR * kR - xc * xc);
-  const json friction =
-      mu > 0 ? json{{"law", "coulomb"}, {"mu", mu}} : json{{"law", "frictionless"}};
-  return {
-      {"title", "Hertz cylinder on block with Coulomb friction"},
-      {"analysis", {{"type", "plane_strain"}, {"thickness", 1.0}}},
-      {"time", {{"scheme", "quasi_static"}, {"dt", 0.1}, {"end_time", 1.0}}},
-      {"materials",
-       {{"steel", {{"E", kE1}, {"nu", kNu1}, {"density", 7.85}}},
-        {"aluminium", {{"E", kE2}, {"nu", kNu2}, {"density", 2.7}}}}},
-      {"bodies",
-       {{{"name", "cylinder"},
-         {"material", "steel"},
-         {"geometry",
-          {{"polygon", disc},
-           {"spacing_field",
-            {{"segment", {0.0, 0.0, xc, yc}},
-             {"min", kHc},
-             {"growth", kGrowth},
-             {"max", kMaxCylinder}}}}}},
-        {{"name", "block"},
-         {"material", "aluminium"},
-         {"geometry",
-          {{"rectangle", {0.0, -kH, kW, 0.0}},
-           {"spacing_field",
-            {{"segment", {0.0, 0.0, xc, 0.0}},
-             {"min", kHc},
-             {"growth", kGrowth},
-             {"max", kMaxBlock}}}}}}}},
-      {"boundary_conditions",
-       {{{"select", {{"segment", {0.0, -kH, 0.0, 2 * kR}}}},
-         {"type", "fixed"},
-         {"components", {"x"}}},
-        {{"select", {{"segment", {0.0, -kH, kW, -kH}}}}, {"type", "fixed"}}}},
-      {"loads",
-       {{{"type", "point_force"},
-         {"select", {{"body", "cylinder"}, {"nearest", {0.0, 2 * kR}}}},
-         {"value", {0.0, -0.5 * kF}},
-         {"ramp", {{0.0, 0.0}, {1.0, 1.0}}}}}},
-      {"contact",
-       {{"pairs",
-         {{{"bodies", {"cylinder", "block"}},
-           {"normal_penalty", kKn},
-           {"tangent_penalty", kt},
-           {"shrink_factor", 0.25},
-           {"friction", friction}}}}}},
-      {"output", {{"progress", false}, {"vtu", false}}},
-  };
-}
 
 // One node of the block top in contact, at the end of an increment.
 struct NodeSample {
@@ -246,29 +162,6 @@ double spence_stick_ratio(double beta, double mu, int N, int steps) {
   return c;  // final a = 1
 }
 
-// Half-width from the least-squares fit of p^2 = A - B x^2 over the loaded nodes except the
-// outermost one (whose tributary length straddles the contact edge); peak = p at the axis node.
-struct ProfileFit {
-  double a_fit = 0, p_peak = 0;
-};
-ProfileFit fit_profile(const std::vector<NodeSample>& prof) {
-  ProfileFit f;
-  if (prof.empty()) return f;
-  f.p_peak = prof.front().p;
-  std::size_t last = 0;
-  while (last + 1 < prof.size() && prof[last + 1].p > 0) ++last;
-  double s1 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t k = 0; k < last; ++k) {
-    const double X = prof[k].x * prof[k].x, Y = prof[k].p * prof[k].p;
-    s1 += 1, sx += X, sy += Y, sxx += X * X, sxy += X * Y;
-  }
-  const double det = s1 * sxx - sx * sx;
-  if (s1 < 3 || det <= 0) return f;
-  const double slope = (s1 * sxy - sx * sy) / det, A = (sy - slope * sx) / s1;
-  if (A > 0 && slope < 0) f.a_fit = std::sqrt(A / -slope);
-  return f;
-}
-
 // Outer edge of the central stick zone: midway between the last node of the run of sticking
 // nodes that starts at the axis and the next (sliding) node; 0 if the axis node slides.
 double stick_half_width(const std::vector<NodeSample>& nodes) {
@@ -281,7 +174,10 @@ double stick_half_width(const std::vector<NodeSample>& nodes) {
 
 FrictionRun run_case(double mu, double kt, const std::string& tag) {
   const auto t0 = std::chrono::steady_clock::now();
-  const CaseConfig cfg = validation::case_from_json(hertz_case(mu, kt));
+  const json friction =
+      mu > 0 ? json{{"law", "coulomb"}, {"mu", mu}} : json{{"law", "frictionless"}};
+  const CaseConfig cfg = validation::case_from_json(
+      hz::case_json(kW, kH, "Hertz cylinder on block with Coulomb friction", friction, kt));
   FrictionRun out;
   out.mu = mu, out.kt = kt;
   std::vector<Vec2> x_prev;          // positions at t_n
@@ -314,12 +210,12 @@ FrictionRun run_case(double mu, double kt, const std::string& tag) {
       for (int a = 0; a < 3; ++a) du.segment<2>(2 * a) = P.x[ids[a]] - x_prev[ids[a]];
       const InterfaceResponse r =
           interface_response(el, sim.model().contacts[el.pair], du, 0.1, 0.0, 1.0);
-      const bool apex_on_block = P.body[el.p] == kBlk;
+      const bool apex_on_block = P.body[el.p] == hz::kBlock;
       // P.contact_traction: +(sigma_N N + sigma_T T) on the base nodes, minus that on the apex.
       const double role = apex_on_block ? -1.0 : 1.0;
       for (int a = 0; a < 3; ++a) {
         const int32_t i = ids[a];
-        if (P.body[i] != kBlk || (a == 0) != apex_on_block) continue;
+        if (P.body[i] != hz::kBlock || (a == 0) != apex_on_block) continue;
         Acc& A = acc[i];
         A.w_all += el.weight;
         if (!r.active) continue;
@@ -376,21 +272,16 @@ FrictionRun run_case(double mu, double kt, const std::string& tag) {
     const ContactStats& cs = sim.contact_stats();
     out.max_penetration = std::max(out.max_penetration, cs.max_penetration);
     out.active = cs.active, out.sliding_elements = cs.sliding;
-    out.history.push_back({sim.time(), fit_profile(out.nodes).a_fit, stick_half_width(out.nodes),
-                           double(cs.active), double(cs.sliding)});
+    out.history.push_back({sim.time(), hz::fit_profile(out.nodes).a_fit,
+                           stick_half_width(out.nodes), double(cs.active), double(cs.sliding)});
     x_prev = P.x;
   };
-  RunOptions opt;
-  opt.progress = false;
-  opt.quiet = true;
-  const RunResult r = run_simulation(cfg, opt, sample);
+  const RunResult r = validation::run_quiet(cfg, sample);
   out.completed = r.completed;
   out.message = r.message;
   out.newton = r.newton_iterations, out.cutbacks = r.cutbacks;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  fmt::print("run {}: {} particles, {} increments ({} cutbacks, {} Newton iterations), {:.1f} s{}\n",
-             tag, out.particles, r.increments, r.cutbacks, r.newton_iterations, out.seconds,
-             r.completed ? "" : ", FAILED: " + r.message);
+  validation::print_run_summary(tag, out.particles, r, out.seconds);
   return out;
 }
 
@@ -403,30 +294,20 @@ double interpolate_p(const std::vector<NodeSample>& prof, std::size_t last, doub
   return a.p + (b.p - a.p) * (x - a.x) / (b.x - a.x);
 }
 
-std::size_t outermost_loaded(const std::vector<NodeSample>& prof) {
-  std::size_t last = 0;
-  while (last + 1 < prof.size() && prof[last + 1].p > 0) ++last;
-  return last;
-}
-
-double hertz_p(const HertzRef& ref, double x) {
-  return std::abs(x) < ref.a ? ref.p_max * std::sqrt(1 - (x / ref.a) * (x / ref.a)) : 0.0;
-}
-
-void write_profile(const FrictionRun& r, const FrictionRun& r0, const HertzRef& ref,
+void write_profile(const FrictionRun& r, const FrictionRun& r0, const hz::Reference& ref,
                    const std::string& file) {
-  const std::size_t e0 = outermost_loaded(r0.nodes);
+  const std::size_t e0 = hz::outermost_loaded(r0.nodes);
   std::ofstream csv(validation::output_dir() / file);
   csv << "x,p_mu0,p_mu" << r.mu << ",p_hertz,sigma_n_mean,shear,mu_p,slip,slip_last_increment,"
          "shear_perfect_stick,sticking,ever_slid\n";
   for (const NodeSample& s : r.nodes)
     csv << s.x << "," << interpolate_p(r0.nodes, e0, s.x) << "," << s.p << ","
-        << hertz_p(ref, s.x) << "," << s.pn << "," << s.q << "," << s.limit << "," << s.slip
+        << hz::pressure(ref, s.x) << "," << s.pn << "," << s.q << "," << s.limit << "," << s.slip
         << "," << s.dslip << "," << s.q_elastic << "," << (s.sliding ? 0 : 1) << ","
         << int(s.ever_slid) << "\n";
 }
 
-void plot_profiles(const FrictionRun& r, const FrictionRun& r0, const HertzRef& ref,
+void plot_profiles(const FrictionRun& r, const FrictionRun& r0, const hz::Reference& ref,
                    const std::string& tag) {
   try {
     auto curve = [](const std::string& label, const std::string& style) {
@@ -434,25 +315,26 @@ void plot_profiles(const FrictionRun& r, const FrictionRun& r0, const HertzRef& 
       c.label = label, c.style = style;
       return c;
     };
-    PlotSpec pres;
-    pres.title = "Hertz contact pressure, mu = 0 vs mu = 0.1 (" + tag + ")";
-    pres.xlabel = "x [mm]";
-    pres.ylabel = "pressure [MPa]";
+    auto plot = [&](const std::string& title, const std::string& ylabel) {
+      PlotSpec p;
+      p.title = title + " (" + tag + ")";
+      p.xlabel = "x [mm]";
+      p.ylabel = ylabel;
+      return p;
+    };
+    PlotSpec pres = plot("Hertz contact pressure, mu = 0 vs mu = 0.1", "pressure [MPa]");
     Curve c0 = curve("mu = 0", "points"), c1 = curve("mu = 0.1", "points"),
           ch = curve("Hertz", "line");
     for (const NodeSample& s : r0.nodes) c0.x.push_back(s.x), c0.y.push_back(s.p);
     for (const NodeSample& s : r.nodes) c1.x.push_back(s.x), c1.y.push_back(s.p);
     for (int k = 0; k <= 200; ++k) {
       const double x = ref.a * k / 200.0;
-      ch.x.push_back(x), ch.y.push_back(hertz_p(ref, x));
+      ch.x.push_back(x), ch.y.push_back(hz::pressure(ref, x));
     }
     pres.curves = {c0, c1, ch};
     write_curve_png((validation::output_dir() / ("pressure_" + tag + ".png")).string(), pres);
 
-    PlotSpec sh;
-    sh.title = "Shear traction on the block, mu = 0.1 (" + tag + ")";
-    sh.xlabel = "x [mm]";
-    sh.ylabel = "traction [MPa]";
+    PlotSpec sh = plot("Shear traction on the block, mu = 0.1", "traction [MPa]");
     Curve q = curve("shear q", "line+points"), mp = curve("mu |sigma_N|", "line"),
           stick = curve("sticking nodes", "points");
     for (const NodeSample& s : r.nodes) {
@@ -463,10 +345,7 @@ void plot_profiles(const FrictionRun& r, const FrictionRun& r0, const HertzRef& 
     if (!stick.x.empty()) sh.curves.push_back(stick);
     write_curve_png((validation::output_dir() / ("shear_" + tag + ".png")).string(), sh);
 
-    PlotSpec sl;
-    sl.title = "Tangential displacement, block relative to cylinder (" + tag + ")";
-    sl.xlabel = "x [mm]";
-    sl.ylabel = "u_T [mm]";
+    PlotSpec sl = plot("Tangential displacement, block relative to cylinder", "u_T [mm]");
     Curve acc = curve("accumulated", "line+points"), last = curve("last increment", "line");
     for (const NodeSample& s : r.nodes) {
       acc.x.push_back(s.x), acc.y.push_back(s.slip);
@@ -484,10 +363,10 @@ void plot_profiles(const FrictionRun& r, const FrictionRun& r0, const HertzRef& 
 // penalty too soft to approximate rigid stick (the SPEC's K_T = 1e3, see the test body) those
 // figures are only reported; the pressure, force, penetration and Coulomb checks apply to both.
 void check_friction_run(validation::ResultTable& table, const std::string& tag,
-                        const FrictionRun& r, const FrictionRun& r0, const HertzRef& ref,
+                        const FrictionRun& r, const FrictionRun& r0, const hz::Reference& ref,
                         bool stick_slip = true) {
   ASSERT_GT(r.nodes.size(), 20u);
-  const std::size_t e0 = outermost_loaded(r0.nodes), e1 = outermost_loaded(r.nodes);
+  const std::size_t e0 = hz::outermost_loaded(r0.nodes), e1 = hz::outermost_loaded(r.nodes);
   const double p0 = r0.nodes.front().p;  // frictionless peak (axis node)
   table.note(tag + ": Newton iterations (10 increments)", double(r.newton));
   table.note(tag + ": cutbacks", double(r.cutbacks));
@@ -514,12 +393,12 @@ void check_friction_run(validation::ResultTable& table, const std::string& tag,
   table.note(tag + ": ... at x / a", x_max / ref.a);
   table.note(tag + ": RMS |p_mu - p_0| / p_max(0)", std::sqrt(sq / count) / p0);
   EXPECT_TRUE(table.check_rel(tag + ": peak pressure vs mu = 0 [MPa]", r.nodes.front().p, p0, 0.05));
-  const ProfileFit f0 = fit_profile(r0.nodes), f1 = fit_profile(r.nodes);
+  const hz::ProfileFit f0 = hz::fit_profile(r0.nodes), f1 = hz::fit_profile(r.nodes);
   EXPECT_TRUE(table.check_rel(tag + ": contact half-width (fit) vs mu = 0 [mm]", f1.a_fit,
                               f0.a_fit, 0.05));
   // Equilibrium: 2 % for the trapezoidal quadrature of the square-root edge (as in hertz.cpp).
-  EXPECT_TRUE(table.check_rel(tag + ": contact force on the block [N]", r.block_force, 0.5 * kF,
-                              0.02));
+  EXPECT_TRUE(table.check_rel(tag + ": contact force on the block [N]", r.block_force,
+                              0.5 * hz::kF, 0.02));
   // Penalty compliance p_max h_c / K_N = 0.36e-3 mm (SPEC: 5e-4 mm in the monograph).
   EXPECT_TRUE(table.check_abs(tag + ": max penetration [mm]", r.max_penetration, 0.0, 1e-3));
 
@@ -604,7 +483,7 @@ void check_friction_run(validation::ResultTable& table, const std::string& tag,
 TEST(Validation, HertzFriction) {
   const auto t_start = std::chrono::steady_clock::now();
   validation::ResultTable table;
-  const HertzRef ref = hertz();
+  const hz::Reference ref = hz::reference();
   table.note("Hertz half-width a [mm]", ref.a);
   table.note("Hertz p_max [MPa]", ref.p_max);
   table.note("Dundurs beta (cylinder 1, block 2)", ref.beta);
@@ -616,7 +495,7 @@ TEST(Validation, HertzFriction) {
   table.note("particles", double(r0.particles));
   table.note("mu = 0: run time [s]", r0.seconds);
   // The frictionless run reproduces validation.hertz (same mesh, same 3 % tolerance).
-  const ProfileFit f0 = fit_profile(r0.nodes);
+  const hz::ProfileFit f0 = hz::fit_profile(r0.nodes);
   EXPECT_TRUE(table.check_rel("mu = 0: peak pressure vs Hertz [MPa]", r0.nodes.front().p,
                               ref.p_max, 0.03));
   EXPECT_TRUE(table.check_rel("mu = 0: half-width (fit) vs Hertz [mm]", f0.a_fit, ref.a, 0.03));

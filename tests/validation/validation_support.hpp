@@ -24,6 +24,30 @@ inline std::filesystem::path output_dir() {
 
 inline CaseConfig case_from_json(const nlohmann::json& j) { return parse_case(j, "inline"); }
 
+// A geometry's "spacing_field" object (docs/case-file.md, Graded spacing): spacing h_min along
+// the segment (x0, y0)-(x1, y1), s = h_min + growth * distance away from it, capped at h_max.
+inline nlohmann::json graded_spacing(double x0, double y0, double x1, double y1, double h_min,
+                                     double growth, double h_max) {
+  return {{"segment", {x0, y0, x1, y1}}, {"min", h_min}, {"growth", growth}, {"max", h_max}};
+}
+
+// Runs a case with no files, no progress line and no banner; the observer samples the state.
+inline RunResult run_quiet(const CaseConfig& cfg, const IncrementObserver& observer) {
+  RunOptions opt;
+  opt.progress = false;
+  opt.quiet = true;
+  return run_simulation(cfg, opt, observer);
+}
+
+// The one-line log of a run: particles, increments, cutbacks, Newton iterations, wall time.
+inline void print_run_summary(const std::string& tag, std::size_t particles, const RunResult& r,
+                              double seconds) {
+  fmt::print(
+      "run {}: {} particles, {} increments ({} cutbacks, {} Newton iterations), {:.1f} s{}\n", tag,
+      particles, r.increments, r.cutbacks, r.newton_iterations, seconds,
+      r.completed ? "" : ", FAILED: " + r.message);
+}
+
 // Records "quantity, measured, reference, tolerance, passed" rows and prints each one, so the
 // test log and results.csv quote every figure the validation report needs.
 class ResultTable {

@@ -1036,7 +1036,12 @@ void parse_output(Node n, OutputConfig& o, const Context& ctx) {
     o.png = true;
     Node p = n.child("png");
     PngConfig& po = o.png_options;
-    po.field = p.text_or("field", po.field, false);
+    // The scalar fields the snapshot renderer can colour by (run_driver.cpp nodal_quantity).
+    static const std::vector<std::string> kPngFields = {
+        "ux",       "uy",   "vx",   "vy",       "x",        "y",    "sxx",
+        "syy",      "szz",  "sxy",  "von_mises", "pressure", "density", "body",
+        "boundary", "mass", "h",    "contact_pressure"};
+    po.field = p.choice_or("field", po.field, kPngFields);
     po.width = static_cast<int>(p.integer_or("width", po.width, 16, 20000));
     po.height = static_cast<int>(p.integer_or("height", po.height, 16, 20000));
     if (auto r = p.opt_fixed<2>("range", "[lo, hi]")) {

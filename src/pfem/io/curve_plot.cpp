@@ -12,6 +12,7 @@
 #endif
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cerrno>
@@ -22,7 +23,9 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <mutex>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 
@@ -414,9 +417,7 @@ void draw(const std::string& path, const PlotSpec& spec) {
   const double m_bottom = xlabel.empty() ? 3.3 : xlabel_disp + 1.2 + descent_chars(xlabel);
 
   // Legend entries and size (mm).
-  std::vector<std::size_t> listed;
-  for (std::size_t i = 0; i < spec.curves.size(); ++i)
-    if (!spec.curves[i].label.empty()) listed.push_back(i);
+  const std::vector<std::size_t> listed = legend_entries(spec);
   const double sample_mm = 16 * text_scale;  // length of the line sample in the legend
   const double text_spacing = 1.9;
   double max_text = 0;
@@ -782,12 +783,12 @@ std::optional<double> parse_cell(const CsvTable& t, std::size_t row, std::size_t
 }  // namespace
 
 Curve curve_from_csv(const CsvTable& table, const std::string& xcol, const std::string& ycol,
-                     const std::string& label) {
+                     const std::optional<std::string>& label) {
   const std::size_t ix = table.column_index(xcol), iy = table.column_index(ycol);
   Curve c;
-  c.label = label.empty()
-                ? escape_plplot(std::filesystem::path(table.path).filename().string() + ":" + ycol)
-                : label;
+  // Only a missing label gets the default: "" is a request to leave the curve unlisted.
+  c.label = label ? *label
+                  : escape_plplot(std::filesystem::path(table.path).filename().string() + ":" + ycol);
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
     const auto x = parse_cell(table, r, ix);
     const auto y = parse_cell(table, r, iy);
@@ -798,6 +799,158 @@ Curve curve_from_csv(const CsvTable& table, const std::string& xcol, const std::
   if (c.x.empty())
     throw InputError(fmt::format("{}: no row has numbers in both '{}' and '{}'", table.path, xcol, ycol));
   return c;
+}
+
+std::vector<std::size_t> legend_entries(const PlotSpec& spec) {
+  std::vector<std::size_t> listed;
+  for (std::size_t i = 0; i < spec.curves.size(); ++i)
+    if (!spec.curves[i].label.empty()) listed.push_back(i);
+  return listed;
+}
+
+void sort_curve_by_x(Curve& c) {
+  std::vector<std::size_t> order(c.x.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return c.x[a] < c.x[b]; });
+  std::vector<double> x(order.size()), y(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) x[k] = c.x[order[k]], y[k] = c.y[order[k]];
+  c.x = std::move(x);
+  c.y = std::move(y);
+}
+
+// ---------------------------------------------------------------------------------------------
+// JSON plot spec
+
+namespace {
+
+using nlohmann::json;
+
+// Typed access to the keys of a spec; every error names the spec file and the JSON path.
+class SpecReader {
+ public:
+  explicit SpecReader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& what) const {
+    throw InputError(fmt::format("{}: {}{}{}", file_, where, where.empty() ? "" : ": ", what));
+  }
+
+  void check_keys(const json& obj, const std::string& where, std::initializer_list<const char*> known) const {
+    if (!obj.is_object()) fail(where, "expected an object");
+    for (const auto& item : obj.items()) {
+      bool ok = false;
+      for (const char* k : known) ok |= item.key() == k;
+      if (!ok) {
+        std::string list;
+        for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+        fail(join(where, item.key()), "unknown key (known: " + list + ")");
+      }
+    }
+  }
+
+  static std::string join(const std::string& where, const std::string& key) {
+    return where.empty() ? key : where + "." + key;
+  }
+
+  // nullopt when the key is absent, which is not the same as an empty string.
+  std::optional<std::string> string(const json& obj, const std::string& where, const char* key) const {
+    if (!obj.contains(key)) return std::nullopt;
+    const json& v = obj.at(key);
+    if (!v.is_string()) fail(join(where, key), "expected a string");
+    return v.get<std::string>();
+  }
+  std::optional<bool> boolean(const json& obj, const std::string& where, const char* key) const {
+    if (!obj.contains(key)) return std::nullopt;
+    const json& v = obj.at(key);
+    if (!v.is_boolean()) fail(join(where, key), "expected true or false");
+    return v.get<bool>();
+  }
+  std::optional<int> integer(const json& obj, const std::string& where, const char* key) const {
+    if (!obj.contains(key)) return std::nullopt;
+    const json& v = obj.at(key);
+    if (!v.is_number_integer()) fail(join(where, key), "expected an integer");
+    return v.get<int>();
+  }
+
+ private:
+  std::string file_;
+};
+
+}  // namespace
+
+PlotSpec read_plot_spec(const std::string& spec_path) {
+  std::ifstream is(spec_path);
+  if (!is) throw InputError(fmt::format("{}: cannot open file", spec_path));
+  json root;
+  try {
+    root = json::parse(is);
+  } catch (const json::parse_error& e) {
+    throw InputError(fmt::format("{}: invalid JSON: {}", spec_path, e.what()));
+  }
+  const SpecReader rd(spec_path);
+  rd.check_keys(root, "", {"title", "xlabel", "ylabel", "logx", "logy", "range", "width", "height",
+                           "file", "x", "style", "sort", "curves"});
+  PlotSpec spec;
+  spec.title = rd.string(root, "", "title").value_or("");
+  spec.xlabel = rd.string(root, "", "xlabel").value_or("");
+  spec.ylabel = rd.string(root, "", "ylabel").value_or("");
+  spec.logx = rd.boolean(root, "", "logx").value_or(false);
+  spec.logy = rd.boolean(root, "", "logy").value_or(false);
+  if (auto w = rd.integer(root, "", "width")) spec.width = *w;
+  if (auto h = rd.integer(root, "", "height")) spec.height = *h;
+  if (root.contains("range")) {
+    const json& r = root.at("range");
+    if (!r.is_array() || r.size() != 4)
+      rd.fail("range", "expected [xmin, xmax, ymin, ymax] (null entries automatic)");
+    std::array<double, 4> v{};
+    for (int i = 0; i < 4; ++i) {
+      if (r[i].is_null()) v[i] = std::numeric_limits<double>::quiet_NaN();
+      else if (r[i].is_number()) v[i] = r[i].get<double>();
+      else rd.fail(fmt::format("range[{}]", i), "expected a number or null");
+    }
+    spec.range = v;
+  }
+  const auto default_file = rd.string(root, "", "file");
+  const auto default_x = rd.string(root, "", "x");
+  const std::string default_style = rd.string(root, "", "style").value_or("line");
+  if (!valid_style(default_style)) rd.fail("style", "expected line, points or line+points");
+  const bool default_sort = rd.boolean(root, "", "sort").value_or(false);
+
+  if (!root.contains("curves") || !root.at("curves").is_array() || root.at("curves").empty())
+    rd.fail("curves", "expected a non-empty array of curves");
+  const std::filesystem::path base = std::filesystem::path(spec_path).parent_path();
+  std::map<std::string, CsvTable> tables;  // each CSV file is read once
+  const json& curves = root.at("curves");
+  for (std::size_t i = 0; i < curves.size(); ++i) {
+    const std::string where = fmt::format("curves[{}]", i);
+    const json& cj = curves[i];
+    rd.check_keys(cj, where, {"file", "x", "y", "label", "style", "colour", "color", "sort"});
+    const auto file = rd.string(cj, where, "file") ? rd.string(cj, where, "file") : default_file;
+    if (!file) rd.fail(where, "no 'file' (give it here or at the top level)");
+    const auto x = rd.string(cj, where, "x") ? rd.string(cj, where, "x") : default_x;
+    if (!x) rd.fail(where, "no 'x' column (give it here or at the top level)");
+    const auto y = rd.string(cj, where, "y");
+    if (!y) rd.fail(where, "no 'y' column");
+    const std::filesystem::path p =
+        std::filesystem::path(*file).is_absolute() || base.empty() ? std::filesystem::path(*file)
+                                                                   : base / *file;
+    Curve c;
+    try {
+      auto it = tables.find(p.string());
+      if (it == tables.end()) it = tables.emplace(p.string(), read_csv_table(p.string())).first;
+      // The label stays optional here: absent means "file:y", "" means not in the legend.
+      c = curve_from_csv(it->second, *x, *y, rd.string(cj, where, "label"));
+    } catch (const InputError& e) {
+      rd.fail(where, e.what());
+    }
+    c.style = rd.string(cj, where, "style").value_or(default_style);
+    if (!valid_style(c.style)) rd.fail(where + ".style", "expected line, points or line+points");
+    if (auto col = rd.integer(cj, where, "colour")) c.colour = *col;
+    else if (auto col2 = rd.integer(cj, where, "color")) c.colour = *col2;
+    if (c.colour < -1) rd.fail(where + ".colour", "expected -1 (automatic) or a palette index >= 0");
+    if (rd.boolean(cj, where, "sort").value_or(default_sort)) sort_curve_by_x(c);
+    spec.curves.push_back(std::move(c));
+  }
+  return spec;
 }
 
 }  // namespace pfem

@@ -37,6 +37,9 @@ struct PlotSpec {
 // the file cannot be written; the spec is checked completely before anything is drawn.
 void write_curve_png(const std::string& path, const PlotSpec& spec);
 
+// Indices of the curves that the legend lists, in curve order: those with a non-empty label.
+std::vector<std::size_t> legend_entries(const PlotSpec& spec);
+
 // A CSV table: one header row of column names, then rows of fields. Fields are separated by
 // commas; a field may be quoted ("a, b" or "say ""hi""", line breaks allowed inside quotes).
 // Unquoted fields are trimmed of surrounding blanks; blank lines and lines starting with '#'
@@ -57,8 +60,17 @@ CsvTable read_csv_table(const std::string& path);
 
 // Curve of column ycol against column xcol. A row where either cell is empty (or "nan") is
 // skipped; any other cell that is not a finite number throws InputError naming the file, line
-// and column. The label defaults to "<file name>:<ycol>".
+// and column. Without a label (nullopt) the curve is labelled "<file name>:<ycol>"; a given label
+// is used as is, so an empty one keeps the curve out of the legend.
 Curve curve_from_csv(const CsvTable& table, const std::string& xcol, const std::string& ycol,
-                     const std::string& label = "");
+                     const std::optional<std::string>& label = std::nullopt);
+
+// Reorders the points of a curve by increasing x (stable: equal x keep their order).
+void sort_curve_by_x(Curve& curve);
+
+// Reads a JSON plot description (`pfem plot --spec`, docs/plotting.md) and the CSV files it
+// names (relative paths are relative to the spec's folder). Throws InputError naming the spec
+// file and the key at fault, for a bad spec or an unusable CSV file or column.
+PlotSpec read_plot_spec(const std::string& spec_path);
 
 }  // namespace pfem
