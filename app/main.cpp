@@ -1,7 +1,9 @@
 // pfem: command-line front end. Exit codes (DESIGN): 0 success, 1 internal error, 2 invalid
 // input (nothing written but the message), 3 numerical failure (last good state kept on disk).
+#include "pfem/analysis/material_point.hpp"
 #include "pfem/driver/run_driver.hpp"
 #include "pfem/io/case.hpp"
+#include "pfem/io/curve_plot.hpp"
 #include "pfem/model/model.hpp"
 #include "pfem/solver/simulation.hpp"
 #include "plot_command.hpp"
@@ -9,10 +11,14 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
 
 namespace {
 
@@ -37,6 +43,72 @@ void print_model_summary(const pfem::CaseConfig& config, const pfem::Simulation&
              sim.free_particle_count(), sim.energies().mass);
 }
 
+// `pfem matpoint CASE.json [--out FILE.csv] [--plot FILE.png]` (docs/matpoint.md). Exit codes as
+// for `run`: 2 bad input (nothing written), 3 a stress-controlled increment did not converge
+// (the rows computed so far are written), 0 success.
+int run_matpoint(const std::string& case_path, std::string csv, const std::string& png,
+                 bool quiet) {
+  try {
+    const pfem::MaterialPointCase c = pfem::load_material_point_case(case_path);
+    const std::unique_ptr<pfem::Material> material = pfem::make_material(c.material);
+    if (csv.empty())
+      csv = (std::filesystem::path("out") /
+             (std::filesystem::path(case_path).stem().string() + ".csv"))
+                .string();
+    std::vector<pfem::MaterialPointRow> rows;
+    std::string failure;
+    try {
+      pfem::run_material_point(*material, c, &rows);
+    } catch (const pfem::NumericalFailure& e) {
+      failure = e.what();
+    }
+    try {
+      pfem::write_material_point_csv(csv, *material, rows);
+    } catch (const std::exception& e) {
+      throw pfem::InputError(std::string("--out: ") + e.what());
+    }
+    if (!png.empty()) {
+      pfem::PlotSpec spec;
+      spec.title = c.title.empty() ? "stress path" : c.title;
+      spec.xlabel = "-p = -tr(#gs)/3 (MPa)";
+      spec.ylabel = "q = ||dev #gs|| (MPa)";
+      pfem::Curve path;
+      path.label = "";
+      path.style = "line+points";
+      for (const auto& r : rows) {
+        path.x.push_back(-r.p);
+        path.y.push_back(r.q);
+      }
+      spec.curves.push_back(path);
+      try {
+        pfem::write_curve_png(png, spec);
+      } catch (const std::exception& e) {
+        throw pfem::InputError(std::string("--plot: ") + e.what());
+      }
+    }
+    int iterations = 0, worst = 0;
+    for (const auto& r : rows) iterations += r.iterations, worst = std::max(worst, r.iterations);
+    const pfem::MaterialPointRow& last = rows.back();
+    if (!quiet || !failure.empty())
+      fmt::print("matpoint {}: {} increments in {} leg(s), {} Newton iterations (max {} per "
+                 "increment), final p = {:.6g} MPa, q = {:.6g} MPa, density {:.6g} g/cm^3 -> {}\n",
+                 failure.empty() ? "completed" : "FAILED", rows.size() - 1, c.legs.size(),
+                 iterations, worst, last.p, last.q, last.density / pfem::units::g_per_cm3, csv);
+    if (!failure.empty()) {
+      fmt::print(stderr, "error: {}\n(rows up to the last converged increment written to {})\n",
+                 failure, csv);
+      return kExitNumerical;
+    }
+    return kExitOk;
+  } catch (const pfem::InputError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitInput;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "internal error: {}\n", e.what());
+    return kExitInternal;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -54,6 +126,14 @@ int main(int argc, char** argv) {
   auto* check = app.add_subcommand("check", "validate a case file and report the initial model");
   check->add_option("case", case_path, "case file (JSON)")->required();
 
+  std::string matpoint_csv, matpoint_png;
+  auto* matpoint = app.add_subcommand(
+      "matpoint", "drive one material through a strain/stress-controlled path (docs/matpoint.md)");
+  matpoint->add_option("case", case_path, "material-point case (JSON)")->required();
+  matpoint->add_option("--out,-o", matpoint_csv, "CSV file (default: out/<case name>.csv)");
+  matpoint->add_option("--plot", matpoint_png, "also plot the p-q stress path (PNG)");
+  matpoint->add_flag("--quiet,-q", quiet, "print only errors");
+
   pfem::cli::PlotCommandOptions plot_options;
   auto* plot = pfem::cli::add_plot_subcommand(app, plot_options);
 
@@ -64,6 +144,7 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitInput;
   }
   if (plot->parsed()) return pfem::cli::run_plot_command(plot_options);  // 0 or 2
+  if (matpoint->parsed()) return run_matpoint(case_path, matpoint_csv, matpoint_png, quiet);
 
   try {
     const pfem::CaseConfig config = pfem::load_case_file(case_path);

@@ -6,6 +6,8 @@
 #include "pfem/solver/simulation.hpp"
 
 #include <gtest/gtest.h>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 using namespace pfem;
@@ -90,4 +92,20 @@ TEST(Simulation, ContactPartnersOverlappingAtStartAreAnInputError) {
   j["bodies"][1]["geometry"]["rectangle"] = json::parse("[2.0, 3.0, 4.0, 5.0]");
   const CaseConfig ok = parse_case(j);
   EXPECT_NO_THROW(Simulation(ok, build_model(ok)));
+}
+
+TEST(Simulation, SummaryListsCaseFileWarnings) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["remeshing"] = json::parse(R"({"alpha": 0.9})");  // accepted, but warned about
+  const CaseConfig cfg = parse_case(j);
+  ASSERT_FALSE(cfg.warnings.empty());
+  const std::filesystem::path dir =
+      std::filesystem::path(testing::TempDir()) / "pfem_summary_warnings";
+  std::filesystem::remove_all(dir);
+  run_simulation(cfg, RunOptions{dir.string(), false, true});
+  std::ifstream in(dir / "summary.json");
+  const json summary = json::parse(in);
+  ASSERT_TRUE(summary.contains("warnings"));
+  ASSERT_GE(summary["warnings"].size(), cfg.warnings.size());
+  EXPECT_EQ(summary["warnings"][0].get<std::string>(), cfg.warnings[0]);
 }

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -150,6 +151,32 @@ class RunWriter {
     FieldData free_flag{"free", 1, std::vector<double>(n)};
     for (std::size_t i = 0; i < n; ++i) free_flag.values[i] = P.is_free[i];
     snap.point_fields.push_back(std::move(free_flag));
+    // Relative density eta = rho / rho_ref and the internal variables the materials name (e.g.
+    // eta_bar and the active zone of the powder models); 0 where a particle's material does not
+    // have that variable, and at tool nodes.
+    const Model& M = sim.model();
+    FieldData eta{"relative_density", 1, std::vector<double>(n, 0.0)};
+    std::vector<std::string> names;
+    for (const auto& m : M.materials)
+      for (const std::string& name : m->internal_names())
+        if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+    std::vector<FieldData> internals;
+    for (const std::string& name : names) internals.push_back({name, 1, std::vector<double>(n, 0.0)});
+    // field_of[m][k]: output field of internal slot k of material m.
+    std::vector<std::vector<std::size_t>> field_of(M.materials.size());
+    for (std::size_t m = 0; m < M.materials.size(); ++m)
+      for (const std::string& name : M.materials[m]->internal_names())
+        field_of[m].push_back(std::find(names.begin(), names.end(), name) - names.begin());
+    for (std::size_t i = 0; i < n; ++i) {
+      if (M.is_tool_node(int32_t(i))) continue;
+      const std::size_t m = M.bodies[P.body[i]].material;
+      if (M.materials[m]->reference_density > 0)
+        eta.values[i] = P.state[i][kDensityOffset] / M.materials[m]->reference_density;
+      for (std::size_t k = 0; k < field_of[m].size() && kInternalOffset + int(k) < kStateSize; ++k)
+        internals[field_of[m][k]].values[i] = P.state[i][kInternalOffset + int(k)];
+    }
+    snap.point_fields.push_back(std::move(eta));
+    for (FieldData& f : internals) snap.point_fields.push_back(std::move(f));
     // Cell data: triangles first, then the vertex cells.
     const auto& tris = sim.triangles();
     const std::size_t nc = tris.size() + snap.vertex_cells.size();
@@ -220,7 +247,10 @@ class RunWriter {
     j["relative_mass_change"] =
         r.initial_mass > 0 ? (sim.energies().mass - r.initial_mass) / r.initial_mass : 0.0;
     j["snapshots"] = snapshots_;
-    j["warnings"] = sim.warnings();
+    // Case-file warnings (accepted but suspicious settings) first, then those of the run.
+    std::vector<std::string> warnings = config_.warnings;
+    warnings.insert(warnings.end(), sim.warnings().begin(), sim.warnings().end());
+    j["warnings"] = warnings;
     j["wall_time_s"] = r.wall_time;
     j["phase_times_s"] = {{"remesh", t.remesh},     {"contact", t.contact},
                           {"assemble", t.assemble},

@@ -541,7 +541,26 @@ void parse_remeshing(Node n, RemeshConfig& r, std::vector<std::string>& warnings
   n.finish();
 }
 
-const std::vector<std::string> kMaterialTypes = {"linear_elastic"};
+const std::vector<std::string> kMaterialTypes = {"linear_elastic", "powder_flow", "powder_cap"};
+
+// One material object (a "materials" entry; also the material of a material-point case).
+MaterialConfig parse_material(Node& n, const std::string& name) {
+  MaterialConfig m;
+  m.name = name;
+  m.json_path = n.path();
+  m.type = n.text_or("type", "linear_elastic", false);
+  if (std::find(kMaterialTypes.begin(), kMaterialTypes.end(), m.type) == kMaterialTypes.end())
+    fail(n.at("type"), "unknown material type '" + m.type + "' (known: " + list(kMaterialTypes) +
+                           ")" + suggestion(m.type, kMaterialTypes));
+  m.E = n.number("E", gt(0));
+  m.nu = n.number("nu", interval(-1, 0.5, true, true));
+  m.density = n.number("density", gt(0)) * units::g_per_cm3;
+  if (m.type == "linear_elastic")
+    n.finish();
+  else
+    m.extra = n.leftovers();  // later models validate their own parameters
+  return m;
+}
 
 void parse_materials(Node& root, CaseConfig& c) {
   const json& mats = root.need("materials");
@@ -552,21 +571,7 @@ void parse_materials(Node& root, CaseConfig& c) {
   for (const auto& item : mats.items()) {
     if (item.key().empty()) fail(path, "material names must not be empty");
     Node n(item.value(), join(path, item.key()), out[item.key()]);
-    MaterialConfig m;
-    m.name = item.key();
-    m.json_path = n.path();
-    m.type = n.text_or("type", "linear_elastic", false);
-    if (std::find(kMaterialTypes.begin(), kMaterialTypes.end(), m.type) == kMaterialTypes.end())
-      fail(n.at("type"), "unknown material type '" + m.type + "' (known: " + list(kMaterialTypes) +
-                             ")" + suggestion(m.type, kMaterialTypes));
-    m.E = n.number("E", gt(0));
-    m.nu = n.number("nu", interval(-1, 0.5, true, true));
-    m.density = n.number("density", gt(0)) * units::g_per_cm3;
-    if (m.type == "linear_elastic")
-      n.finish();
-    else
-      m.extra = n.leftovers();  // later models validate their own parameters
-    c.materials.push_back(std::move(m));
+    c.materials.push_back(parse_material(n, item.key()));
   }
 }
 
@@ -1149,6 +1154,13 @@ CaseConfig parse_case(const nlohmann::json& j, const std::string& source_path) {
   root.finish();
   c.resolved = std::move(resolved);
   return c;
+}
+
+MaterialConfig parse_material_config(const nlohmann::json& j, const std::string& json_path) {
+  json resolved = json::object();
+  Node n(j, json_path, resolved);
+  const size_t dot = json_path.find_last_of('.');
+  return parse_material(n, dot == std::string::npos ? json_path : json_path.substr(dot + 1));
 }
 
 CaseConfig load_case_file(const std::string& path) {

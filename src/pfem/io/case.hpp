@@ -243,4 +243,9 @@ struct CaseConfig {
 CaseConfig parse_case(const nlohmann::json& j, const std::string& source_path = "");
 CaseConfig load_case_file(const std::string& path);
 
+// One material object, validated exactly like an entry of a case file's "materials" (type, E, nu,
+// density in g/cm^3; further keys of non-elastic types go to `extra`). `json_path` prefixes the
+// messages (e.g. "material"); the config's name is its last dotted component.
+MaterialConfig parse_material_config(const nlohmann::json& j, const std::string& json_path);
+
 }  // namespace pfem

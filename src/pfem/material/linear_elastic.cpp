@@ -1,4 +1,6 @@
 #include "pfem/material/linear_elastic.hpp"
+#include "pfem/material/powder_cap.hpp"
+#include "pfem/material/powder_flow.hpp"
 
 #include <Eigen/LU>
 #include <fmt/format.h>
@@ -35,10 +37,19 @@ double LinearElastic::strain_energy_density(const StateVec& state) const {
 }
 
 std::unique_ptr<Material> make_material(const MaterialConfig& config) {
+  std::unique_ptr<Material> m;
   if (config.type == "linear_elastic")
-    return std::make_unique<LinearElastic>(config.E, config.nu, config.density);
-  throw InputError(fmt::format("materials.{}.type: unknown material type '{}'", config.name,
-                               config.type));
+    m = std::make_unique<LinearElastic>(config.E, config.nu, config.density);
+  else if (config.type == "powder_flow")
+    m = make_powder_flow(config);
+  else if (config.type == "powder_cap")
+    m = make_powder_cap(config);
+  else
+    throw InputError(fmt::format("materials.{}.type: unknown material type '{}'", config.name,
+                                 config.type));
+  // Every body starts at its material's "density" unless an initial condition says otherwise.
+  if (m->initial_density <= 0) m->initial_density = config.density;
+  return m;
 }
 
 }  // namespace pfem

@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace pfem {
 
@@ -31,9 +32,13 @@ class Material {
   virtual bool symmetric_tangent() const { return true; }
   // Stored elastic energy per unit volume of a state (for energy balances in history.csv).
   virtual double strain_energy_density(const StateVec& state) const { return 0; }
-  // Initialise the internal variables of a fresh particle.
+  // Initialise the internal variables of a fresh particle (its stress and density are set).
   virtual void initialise_state(StateVec& state) const {}
-  double reference_density = 0;  // tonne/mm^3
+  // Names of the internal variables state[kInternalOffset + k], k = 0.., for output (VTU point
+  // data, material-point CSV), e.g. {"eta_bar", "zone"}. Empty: none worth writing.
+  virtual std::vector<std::string> internal_names() const { return {}; }
+  double reference_density = 0;  // tonne/mm^3: rho_ref (eta = rho / rho_ref; full density of a powder)
+  double initial_density = 0;    // tonne/mm^3: the case file's "density" (a powder's bulk density)
   // Elastic moduli used for estimates (critical time step, penalty scaling).
   double young = 0, poisson = 0;
 };

@@ -112,8 +112,7 @@ Model build_model(const CaseConfig& config) {
       P.v[i] = bc.initial_velocity;
       P.body[i] = static_cast<int32_t>(b);
       P.state[i].setZero();
-      P.state[i][kDensityOffset] = mat.reference_density;
-      mat.initialise_state(P.state[i]);
+      P.state[i][kDensityOffset] = mat.initial_density;
       body.particles.push_back(static_cast<int32_t>(i));
     }
     if (bc.geometry.spacing > 0) min_spacing = std::min(min_spacing, bc.geometry.spacing);
@@ -172,6 +171,9 @@ Model build_model(const CaseConfig& config) {
       if (ic.density) P.state[i][kDensityOffset] = *ic.density;
     }
   }
+  // Internal variables from the initial stress and density (e.g. eta_bar = eta_0 of a powder).
+  for (const Body& b : model.bodies)
+    for (int32_t i : b.particles) model.materials[b.material]->initialise_state(P.state[i]);
   for (const auto& bc : config.bcs) {
     DirichletCondition d;
     d.json_path = bc.json_path;

@@ -406,10 +406,25 @@ StepReport Simulation::advance(double dt) {
     }
 
   auto t_asm = Clock::now();
-  SparsePattern pattern;
   std::vector<Triangle> connectivity = triangles_;  // elements, then interface elements
   for (const InterfaceElement& el : interface_) connectivity.push_back({el.p, el.q1, el.q2});
-  pattern.build(dofs, n, connectivity);
+  // The pattern (and its scatter maps) is rebuilt only when the connectivity or the equation
+  // numbering changed; the solver's symbolic analysis (fill-reducing ordering) only when the
+  // compressed structure changed. With a kept mesh, or a remesh that reproduces the same
+  // triangles, both are reused (docs/performance.md: the analysis is ~30 % of a large solve).
+  bool structure_changed = true;
+  if (!(pattern_valid_ && connectivity == pattern_connectivity_ && dofs.eq == pattern_eq_)) {
+    SparsePattern fresh;
+    fresh.build(dofs, n, connectivity);
+    structure_changed = !(pattern_valid_ && fresh.same_structure(pattern_));
+    pattern_ = std::move(fresh);
+    pattern_connectivity_ = std::move(connectivity);
+    pattern_eq_ = dofs.eq;
+    pattern_valid_ = true;
+  } else {
+    structure_changed = false;
+  }
+  const SparsePattern& pattern = pattern_;
   SparseMatrix K = pattern.make_matrix();
   std::vector<int32_t> diagonal(dofs.n_free, -1);
   for (int32_t col = 0; col < dofs.n_free; ++col)
@@ -442,7 +457,7 @@ StepReport Simulation::advance(double dt) {
   interface_sigma_t_new_.assign(ni, 0.0);
   interface_sigma_n_.assign(ni, 0.0);
   interface_force_.assign(ni, Vec6::Zero());
-  LinearSolver solver;
+  LinearSolver& solver = solver_;
   solver.set_policy(config_.newton.linear_solver);
   gauss_new_.resize(ne);
   VectorX rhs(dofs.n_free), delta(dofs.n_free);
@@ -612,7 +627,7 @@ StepReport Simulation::advance(double dt) {
       return report;
     }
     const auto t_solve = Clock::now();
-    const bool ok = solver.factorize_and_solve(K, symmetric, rhs, delta, it == 1);
+    const bool ok = solver.factorize_and_solve(K, symmetric, rhs, delta, it == 1 && structure_changed);
     times_.solve += seconds_since(t_solve);
     report.backend = solver.last_backend();
     if (!ok) {

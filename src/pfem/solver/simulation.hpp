@@ -111,6 +111,12 @@ class Simulation {
   std::vector<InterfaceStats::Overlap> interface_overlaps_;
   double pen_change_ = 0;
   void build_interfaces();
+  // Stiffness pattern and linear solver kept across increments (reused while unchanged).
+  SparsePattern pattern_;
+  std::vector<Triangle> pattern_connectivity_;
+  std::vector<int32_t> pattern_eq_;
+  bool pattern_valid_ = false;
+  LinearSolver solver_;
   std::vector<Vec2> last_external_;   // external nodal forces of the last increment (work)
 
   void remesh();

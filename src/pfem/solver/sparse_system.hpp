@@ -32,6 +32,10 @@ class SparsePattern {
   const std::array<int32_t, 36>& scatter(std::size_t element) const { return scatter_[element]; }
   // Zero-valued matrix on this pattern.
   SparseMatrix make_matrix() const;
+  // Same compressed structure (then a factorisation's symbolic analysis can be reused).
+  bool same_structure(const SparsePattern& o) const {
+    return n_eq_ == o.n_eq_ && colptr_ == o.colptr_ && rows_ == o.rows_;
+  }
 
  private:
   int32_t n_eq_ = 0;

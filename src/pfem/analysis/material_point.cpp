@@ -1,0 +1,553 @@
+// Material-point driver: one Material through a homogeneous, mixed strain/stress-controlled path.
+#include "pfem/analysis/material_point.hpp"
+
+#include "pfem/fem/triangle_kernel.hpp"
+
+#include <Eigen/LU>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <set>
+#include <sstream>
+
+namespace pfem {
+
+namespace {
+
+using json = nlohmann::json;
+const char* const kComponent[4] = {"xx", "yy", "zz", "xy"};
+
+// ---------------------------------------------------------------- parsing helpers
+// A small equivalent of the case parser's Node (io/case.cpp): path-qualified messages, keys
+// registered as they are read, unknown keys rejected with the nearest known key suggested.
+
+[[noreturn]] void fail(const std::string& path, const std::string& msg) {
+  throw InputError((path.empty() ? "(top level)" : path) + ": " + msg);
+}
+
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
+                        std::tolower(static_cast<unsigned char>(b[j - 1]));
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (same ? 0 : 1)});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string suggestion(const std::string& word, const std::set<std::string>& candidates) {
+  size_t best = 3;
+  std::string pick;
+  for (const std::string& c : candidates) {
+    const size_t d = edit_distance(word, c);
+    if (d < best && d < std::max(word.size(), c.size())) best = d, pick = c;
+  }
+  return pick.empty() ? "" : " (did you mean '" + pick + "'?)";
+}
+
+class Obj {
+ public:
+  Obj(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j.is_object()) fail(path_, std::string("expected an object, got ") + j.type_name());
+  }
+  std::string at(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  const std::string& path() const { return path_; }
+
+  const json* find(const std::string& key) {
+    known_.insert(key);
+    const auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
+  }
+  const json& need(const std::string& key) {
+    if (const json* v = find(key)) return *v;
+    std::string hint;
+    for (const auto& item : j_.items())
+      if (!known_.count(item.key()) && edit_distance(item.key(), key) <= 2)
+        hint = " (is '" + item.key() + "' a misspelling?)";
+    fail(at(key), "required value is missing" + hint);
+  }
+  double number_or(const std::string& key, double def, double lo, bool lo_open) {
+    const json* v = find(key);
+    if (!v) return def;
+    if (!v->is_number()) fail(at(key), std::string("expected a number, got ") + v->type_name());
+    const double x = v->get<double>();
+    if (!std::isfinite(x) || (lo_open ? !(x > lo) : !(x >= lo)))
+      fail(at(key), fmt::format("must be {} {}, got {}", lo_open ? ">" : ">=", lo, v->dump()));
+    return x;
+  }
+  long long integer_or(const std::string& key, long long def, long long lo, long long hi) {
+    const json* v = find(key);
+    if (!v) return def;
+    long long x = 0;
+    if (v->is_number_integer() && !(v->is_number_unsigned() && v->get<unsigned long long>() > 1e15))
+      x = v->get<long long>();
+    else if (v->is_number_float() && std::isfinite(v->get<double>()) &&
+             v->get<double>() == std::floor(v->get<double>()) && std::fabs(v->get<double>()) < 1e15)
+      x = static_cast<long long>(v->get<double>());
+    else
+      fail(at(key), "expected an integer, got " + v->dump());
+    if (x < lo || x > hi) fail(at(key), fmt::format("must be in [{}, {}], got {}", lo, hi, x));
+    return x;
+  }
+  std::string text_or(const std::string& key, const std::string& def) {
+    const json* v = find(key);
+    if (!v) return def;
+    if (!v->is_string()) fail(at(key), std::string("expected a string, got ") + v->type_name());
+    return v->get<std::string>();
+  }
+  void finish() const {
+    for (const auto& item : j_.items())
+      if (!known_.count(item.key()))
+        fail(path_, "unknown key '" + item.key() + "'" + suggestion(item.key(), known_));
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::set<std::string> known_;
+};
+
+// [a, b, c, d]: 4 entries, numbers or (if allow_null) null; nullopt entries for null.
+std::array<std::optional<double>, 4> four(const json& v, const std::string& path, bool allow_null,
+                                          const std::string& layout) {
+  const std::string expect = "expected an array of 4 " +
+                             std::string(allow_null ? "numbers or nulls " : "numbers ") + layout;
+  if (!v.is_array()) fail(path, expect + ", got " + v.type_name());
+  if (v.size() != 4) fail(path, expect + ", got " + std::to_string(v.size()) + " entries");
+  std::array<std::optional<double>, 4> out;
+  for (size_t i = 0; i < 4; ++i) {
+    const std::string p = path + "[" + std::to_string(i) + "]";
+    if (v[i].is_null() && allow_null) continue;
+    if (!v[i].is_number())
+      fail(p, std::string("expected a number") + (allow_null ? " or null" : "") + ", got " +
+                  v[i].type_name());
+    const double x = v[i].get<double>();
+    if (!std::isfinite(x)) fail(p, "expected a finite number, got " + v[i].dump());
+    out[i] = x;
+  }
+  return out;
+}
+
+MaterialPointLeg parse_leg(const json& j, const std::string& path) {
+  Obj n(j, path);
+  MaterialPointLeg leg;
+  leg.name = n.text_or("name", "");
+  leg.increments = static_cast<int>(n.integer_or("increments", 1, 1, 100000000));
+  leg.duration = n.number_or("duration", 1.0, 0, true);
+  std::array<std::optional<double>, 4> strain, stress;
+  if (const json* v = n.find("strain"))
+    strain = four(*v, n.at("strain"), true, "[exx, eyy, ezz, gxy] (null: stress-controlled)");
+  if (const json* v = n.find("stress"))
+    stress = four(*v, n.at("stress"), true, "[sxx, syy, szz, sxy] (null: strain-controlled)");
+  for (int i = 0; i < 4; ++i) {
+    if (strain[i] && stress[i])
+      fail(n.at("stress") + "[" + std::to_string(i) + "]",
+           std::string("component ") + kComponent[i] +
+               " is already strain-controlled (" + n.at("strain") +
+               "); give each component in exactly one of 'strain' and 'stress' (null in the other)");
+    if (!strain[i] && !stress[i])
+      fail(path, std::string("component ") + kComponent[i] +
+                     " is neither strain- nor stress-controlled: give it in 'strain' (a strain "
+                     "increment, 0 = held) or in 'stress' (a target Cauchy stress)");
+    leg.control[i] = strain[i] ? 'e' : 's';
+    leg.value[i] = strain[i] ? *strain[i] : *stress[i];
+  }
+  n.finish();
+  return leg;
+}
+
+// JSON text -> json, rejecting syntax errors and duplicate keys (with their path).
+json parse_json_text(const std::string& text, const std::string& file) {
+  struct Frame {
+    bool array = false;
+    size_t index = 0;
+    std::string key;
+    std::set<std::string> keys;
+  };
+  std::vector<Frame> stack;
+  std::string duplicate;
+  auto path_of = [&](size_t depth) {
+    std::string p;
+    for (size_t i = 0; i < depth; ++i)
+      p = stack[i].array ? p + "[" + std::to_string(stack[i].index) + "]"
+                         : (p.empty() ? stack[i].key : p + "." + stack[i].key);
+    return p;
+  };
+  auto element_done = [&] {
+    if (!stack.empty() && stack.back().array) ++stack.back().index;
+  };
+  json::parser_callback_t cb = [&](int, json::parse_event_t ev, json& parsed) {
+    switch (ev) {
+      case json::parse_event_t::object_start: stack.emplace_back(); break;
+      case json::parse_event_t::array_start: stack.emplace_back().array = true; break;
+      case json::parse_event_t::key: {
+        const std::string k = parsed.get<std::string>();
+        if (!stack.back().keys.insert(k).second && duplicate.empty()) {
+          const std::string p = path_of(stack.size() - 1);
+          duplicate = (p.empty() ? k : p + "." + k) + ": duplicate key '" + k + "'";
+        }
+        stack.back().key = k;
+        break;
+      }
+      case json::parse_event_t::value: element_done(); break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        stack.pop_back();
+        element_done();
+        break;
+    }
+    return true;
+  };
+  json j;
+  try {
+    j = json::parse(text, cb, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    throw InputError(file + ": not valid JSON: " + e.what());
+  }
+  if (!duplicate.empty()) throw InputError(file + ": " + duplicate);
+  return j;
+}
+
+// ---------------------------------------------------------------- kinematics of one step
+
+// Step of a symmetric displacement gradient de = [dxx, dyy, dzz, gxy] (gxy engineering):
+// F = I + de (gxy/2 on both in-plane off-diagonals), F33 = 1 + dzz, E = (F^T F - I)/2.
+StepDeformation step_of(const Voigt& de) {
+  StepDeformation d;
+  d.F << 1 + de[0], 0.5 * de[3], 0.5 * de[3], 1 + de[1];
+  d.F33 = 1 + de[2];
+  // E = H + H^2/2 with H = F - I symmetric: the same as (F^T F - I)/2 without the cancellation
+  // that would cost ~1e-16/|de| of relative accuracy for tiny steps.
+  Mat2 H;
+  H << de[0], 0.5 * de[3], 0.5 * de[3], de[1];
+  const Mat2 E2 = H + 0.5 * H * H;
+  d.E << E2(0, 0), E2(1, 1), de[2] + 0.5 * de[2] * de[2], 2 * E2(0, 1);
+  d.J = d.F.determinant() * d.F33;
+  return d;
+}
+
+struct Evaluation {
+  StepDeformation d;
+  MaterialPointOutput out;
+  Voigt sigma;
+  Mat4 dsigma;  // d sigma_{n+1} / d de (columns: dxx, dyy, dzz, gxy)
+};
+
+// Material update for the step de and the exact derivative of the push-forward
+// sigma = F S(E(F)) F^T / J with respect to de, using the material tangent for dS = C dE.
+void evaluate(const Material& material, const Voigt& de, const StateVec& state_n, double dt,
+              Evaluation& ev) {
+  ev.d = step_of(de);
+  MaterialPointInput in;
+  in.E = ev.d.E;
+  in.state_n = &state_n;
+  in.dt = dt;
+  in.J = ev.d.J;
+  material.update(in, ev.out);
+  ev.sigma = push_forward(ev.out.S, ev.d);
+
+  const Mat2& F = ev.d.F;
+  const double F33 = ev.d.F33, J = ev.d.J, detF = F.determinant();
+  const Mat2 Finv = F.inverse();
+  Mat2 S2;
+  S2 << ev.out.S[0], ev.out.S[3], ev.out.S[3], ev.out.S[1];
+  Mat2 s2;
+  s2 << ev.sigma[0], ev.sigma[3], ev.sigma[3], ev.sigma[1];
+  for (int k = 0; k < 4; ++k) {
+    Mat2 dF = Mat2::Zero();
+    double dF33 = 0;
+    if (k == 0) dF(0, 0) = 1;
+    if (k == 1) dF(1, 1) = 1;
+    if (k == 2) dF33 = 1;
+    if (k == 3) dF(0, 1) = dF(1, 0) = 0.5;
+    const Mat2 dE2 = 0.5 * (dF.transpose() * F + F.transpose() * dF);
+    Voigt dE;
+    dE << dE2(0, 0), dE2(1, 1), F33 * dF33, 2 * dE2(0, 1);
+    const Voigt dS = ev.out.tangent * dE;
+    Mat2 dS2;
+    dS2 << dS[0], dS[3], dS[3], dS[1];
+    const double dJ = detF * (Finv * dF).trace() * F33 + detF * dF33;
+    const Mat2 ds2 =
+        (dF * S2 * F.transpose() + F * S2 * dF.transpose() + F * dS2 * F.transpose()) / J -
+        s2 * (dJ / J);
+    const double dszz =
+        (2 * F33 * dF33 * ev.out.S[2] + F33 * F33 * dS[2]) / J - ev.sigma[2] * (dJ / J);
+    ev.dsigma.col(k) << ds2(0, 0), ds2(1, 1), dszz, ds2(0, 1);
+  }
+}
+
+double mean_stress(const Voigt& s) { return (s[0] + s[1] + s[2]) / 3.0; }
+
+double deviatoric_norm(const Voigt& s) {
+  const double p = mean_stress(s);
+  const double a = s[0] - p, b = s[1] - p, c = s[2] - p;
+  return std::sqrt(a * a + b * b + c * c + 2 * s[3] * s[3]);
+}
+
+void set_invariants(MaterialPointRow& r) {
+  r.p = mean_stress(r.stress);
+  r.q = deviatoric_norm(r.stress);
+}
+
+std::string leg_label(const MaterialPointCase& c, size_t i) {
+  const std::string base = "legs[" + std::to_string(i) + "]";
+  return c.legs[i].name.empty() ? base : base + " ('" + c.legs[i].name + "')";
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- public API
+
+MaterialPointCase parse_material_point_case(const nlohmann::json& j, const std::string& source) {
+  MaterialPointCase c;
+  c.source_path = source;
+  Obj root(j, "");
+  c.title = root.text_or("title", "");
+  if (const json* u = root.find("units"))
+    if (!u->is_string() || u->get<std::string>() != "mm-N-s-MPa")
+      fail(root.at("units"), "must be 'mm-N-s-MPa', got " + u->dump());
+  c.material = parse_material_config(root.need("material"), root.at("material"));
+
+  if (const json* init = root.find("initial")) {
+    Obj n(*init, root.at("initial"));
+    if (const json* s = n.find("stress")) {
+      const auto v = four(*s, n.at("stress"), false, "[sxx, syy, szz, sxy] (MPa)");
+      for (int i = 0; i < 4; ++i) c.initial_stress[i] = *v[i];
+    }
+    c.initial_density = n.number_or("density", 0, 0, true) * units::g_per_cm3;
+    n.finish();
+  }
+
+  const json& legs = root.need("legs");
+  if (!legs.is_array()) fail(root.at("legs"), std::string("expected an array, got ") + legs.type_name());
+  if (legs.empty()) fail(root.at("legs"), "needs at least one leg");
+  for (size_t i = 0; i < legs.size(); ++i)
+    c.legs.push_back(parse_leg(legs[i], "legs[" + std::to_string(i) + "]"));
+
+  if (const json* solver = root.find("solver")) {
+    Obj n(*solver, root.at("solver"));
+    c.stress_tolerance = n.number_or("tolerance", c.stress_tolerance, 0, true);
+    c.max_iterations = static_cast<int>(n.integer_or("max_iterations", c.max_iterations, 1, 100000));
+    n.finish();
+  }
+  root.finish();
+  return c;
+}
+
+MaterialPointCase load_material_point_case(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open material-point case");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path + ": cannot read material-point case");
+  return parse_material_point_case(parse_json_text(text.str(), path), path);
+}
+
+std::vector<MaterialPointRow> run_material_point(const Material& material,
+                                                 const MaterialPointCase& c,
+                                                 std::vector<MaterialPointRow>* partial) {
+  std::vector<MaterialPointRow> rows;
+  MaterialPointRow row;
+  row.state.setZero();
+  row.state.segment<4>(kStressOffset) = c.initial_stress;
+  row.state[kDensityOffset] = c.initial_density > 0 ? c.initial_density : c.material.density;
+  material.initialise_state(row.state);
+  row.stress = stress_of(row.state);
+  row.density = row.state[kDensityOffset];
+  set_invariants(row);
+  rows.push_back(row);
+
+  try {
+    int increment = 0;
+    double time = 0;
+    for (size_t li = 0; li < c.legs.size(); ++li) {
+      const MaterialPointLeg& leg = c.legs[li];
+      if (leg.increments < 1 || !(leg.duration > 0))
+        throw InputError(leg_label(c, li) + ": needs increments >= 1 and duration > 0");
+      std::vector<int> free;  // stress-controlled components (their strain is unknown)
+      for (int i = 0; i < 4; ++i)
+        if (leg.control[i] == 's') free.push_back(i);
+      const int nf = static_cast<int>(free.size());
+      const Voigt sigma_start = rows.back().stress;
+      const double dt = leg.duration / leg.increments, leg_start = time;
+      Voigt de = Voigt::Zero();  // the previous increment's step strain is the next guess
+      for (int i = 0; i < 4; ++i)
+        if (leg.control[i] == 'e') de[i] = leg.value[i] / leg.increments;
+
+      for (int k = 1; k <= leg.increments; ++k) {
+        const StateVec state_n = rows.back().state;
+        const double w = double(k) / leg.increments;
+        Eigen::VectorXd target(nf), r(nf);
+        for (int a = 0; a < nf; ++a)
+          target[a] = (1 - w) * sigma_start[free[a]] + w * leg.value[free[a]];
+
+        Evaluation ev;
+        evaluate(material, de, state_n, dt, ev);
+        auto residual = [&](const Evaluation& e) {
+          Eigen::VectorXd res(nf);
+          for (int a = 0; a < nf; ++a) res[a] = e.sigma[free[a]] - target[a];
+          return res;
+        };
+        auto finite = [](const Evaluation& e) { return e.sigma.allFinite(); };
+        // Convergence on the stress residual relative to the stress level of the step (the
+        // floor keeps a stress-free step, e.g. unloading to zero, from demanding 0 exactly).
+        auto converged = [&](const Eigen::VectorXd& res, const Evaluation& e) {
+          double scale = std::max({e.sigma.cwiseAbs().maxCoeff(),
+                                   stress_of(state_n).cwiseAbs().maxCoeff(),
+                                   nf ? target.cwiseAbs().maxCoeff() : 0.0});
+          scale = std::max(scale, 1e-12 * std::max(material.young, 1.0));
+          return res.size() == 0 || res.cwiseAbs().maxCoeff() <= c.stress_tolerance * scale;
+        };
+        if (!finite(ev))
+          throw NumericalFailure(fmt::format("{}, increment {} (t = {:.6g} s): the material "
+                                             "returned a non-finite stress",
+                                             leg_label(c, li), k, time + dt));
+        r = residual(ev);
+        int it = 0;
+        bool use_fd = false;
+        while (!converged(r, ev)) {
+          if (it >= c.max_iterations) {
+            std::string comps;
+            for (int a = 0; a < nf; ++a)
+              comps += fmt::format("{}s{} = {:.6g} (target {:.6g})", a ? ", " : "",
+                                   kComponent[free[a]], ev.sigma[free[a]], target[a]);
+            throw NumericalFailure(fmt::format(
+                "{}, increment {} (t = {:.6g} s): the stress-controlled components did not "
+                "converge in {} iterations (residual {:.3e} MPa; {}); try more increments or a "
+                "larger solver.max_iterations",
+                leg_label(c, li), k, time + dt, c.max_iterations, r.cwiseAbs().maxCoeff(), comps));
+          }
+          ++it;
+          // Jacobian of the stress-controlled components: from the material tangent (exact for a
+          // consistent tangent) or, once that has failed to reduce the residual, by forward
+          // differences of the driver's own sigma(de) (for models whose tangent is only
+          // approximate, e.g. IMPL-EX or a tangent of a neighbouring zone).
+          Eigen::MatrixXd Jac(nf, nf);
+          if (!use_fd) {
+            for (int a = 0; a < nf; ++a)
+              for (int b = 0; b < nf; ++b) Jac(a, b) = ev.dsigma(free[a], free[b]);
+          } else {
+            double typical = 1e-8;
+            for (int i = 0; i < 4; ++i) typical = std::max(typical, std::fabs(de[i]));
+            Evaluation probe;
+            for (int b = 0; b < nf; ++b) {
+              const double h = 1e-7 * std::max(std::fabs(de[free[b]]), typical);
+              Voigt de_h = de;
+              de_h[free[b]] += h;
+              evaluate(material, de_h, state_n, dt, probe);
+              for (int a = 0; a < nf; ++a) Jac(a, b) = (probe.sigma[free[a]] - ev.sigma[free[a]]) / h;
+            }
+          }
+          const Eigen::FullPivLU<Eigen::MatrixXd> lu(Jac);
+          if (!lu.isInvertible() || !Jac.allFinite()) {
+            if (!use_fd) {
+              use_fd = true;
+              continue;
+            }
+            throw NumericalFailure(fmt::format(
+                "{}, increment {} (t = {:.6g} s): singular tangent for the stress-controlled "
+                "components (the material cannot carry the prescribed stress: limit state?)",
+                leg_label(c, li), k, time + dt));
+          }
+          const Eigen::VectorXd step = -lu.solve(r);
+          // A correction below the precision of the step strain cannot improve the residual any
+          // further: the residual is at its round-off floor.
+          double de_size = 0;
+          for (int a = 0; a < nf; ++a) de_size = std::max(de_size, std::fabs(de[free[a]]));
+          if (step.cwiseAbs().maxCoeff() <= 1e-14 * de_size) break;
+          // Backtracking: halve the correction while the residual grows (a plastic corner can
+          // make the full Newton step overshoot).
+          double lambda = 1;
+          Evaluation trial;
+          Eigen::VectorXd r_trial;
+          bool decreased = false;
+          for (int cut = 0; cut <= 10; ++cut, lambda *= 0.5) {
+            Voigt de_trial = de;
+            for (int a = 0; a < nf; ++a) de_trial[free[a]] += lambda * step[a];
+            evaluate(material, de_trial, state_n, dt, trial);
+            r_trial = residual(trial);
+            if (finite(trial) && r_trial.norm() < r.norm()) {
+              decreased = true;
+              de = de_trial;
+              break;
+            }
+          }
+          // The full step did not help: the material tangent is not the derivative of its
+          // stress here; continue with differenced Jacobians.
+          if (lambda < 1) use_fd = true;
+          if (!decreased) continue;  // keep the old iterate (with the new Jacobian if switched)
+          ev = std::move(trial);
+          r = r_trial;
+        }
+        if (!(ev.d.J > 0))
+          throw NumericalFailure(fmt::format("{}, increment {}: step volume ratio J = {:.6g} <= 0",
+                                             leg_label(c, li), k, ev.d.J));
+
+        // Times from the leg start (no drift from summing dt); the leg ends exactly at its end.
+        time = k == leg.increments ? leg_start + leg.duration : leg_start + k * dt;
+        ++increment;
+        MaterialPointRow next;
+        next.increment = increment;
+        next.time = time;
+        next.leg = static_cast<int>(li);
+        next.iterations = it;
+        next.strain = rows.back().strain + de;
+        next.state = ev.out.state;
+        next.state.segment<4>(kStressOffset) = ev.sigma;
+        next.state[kDensityOffset] = state_n[kDensityOffset] / ev.d.J;
+        next.stress = ev.sigma;
+        next.density = next.state[kDensityOffset];
+        set_invariants(next);
+        rows.push_back(next);
+      }
+    }
+  } catch (...) {
+    if (partial) *partial = rows;
+    throw;
+  }
+  if (partial) *partial = rows;
+  return rows;
+}
+
+std::vector<MaterialPointRow> run_material_point(const MaterialPointCase& c,
+                                                 std::vector<MaterialPointRow>* partial) {
+  const std::unique_ptr<Material> material = make_material(c.material);
+  return run_material_point(*material, c, partial);
+}
+
+void write_material_point_csv(const std::string& path, const Material& material,
+                              const std::vector<MaterialPointRow>& rows) {
+  const std::filesystem::path p(path);
+  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write the material-point CSV");
+  const std::vector<std::string> names = material.internal_names();
+  const size_t ni = std::min<size_t>(names.size(), kNumInternal);
+  out << "increment,time,exx,eyy,ezz,gxy,sxx,syy,szz,sxy,p,q,density_gcc";
+  for (size_t k = 0; k < ni; ++k) out << ',' << names[k];
+  out << ",leg,iterations\n";
+  for (const MaterialPointRow& r : rows) {
+    std::string line = fmt::format("{},{:.17g}", r.increment, r.time);
+    for (int i = 0; i < 4; ++i) line += fmt::format(",{:.17g}", r.strain[i]);
+    for (int i = 0; i < 4; ++i) line += fmt::format(",{:.17g}", r.stress[i]);
+    line += fmt::format(",{:.17g},{:.17g},{:.17g}", r.p, r.q, r.density / units::g_per_cm3);
+    for (size_t k = 0; k < ni; ++k) line += fmt::format(",{:.17g}", r.state[kInternalOffset + k]);
+    line += fmt::format(",{},{}\n", r.leg, r.iterations);
+    out << line;
+  }
+  out.close();
+  if (!out) throw std::runtime_error(path + ": error while writing the material-point CSV");
+}
+
+}  // namespace pfem

@@ -1,0 +1,382 @@
+// Unit tests of the elastoplastic cap model (material/powder_cap.cpp, SPEC §6.3): consistent
+// tangent against central differences in every regime, quadratic local Newton, stresses on the
+// active surface(s), hardening by the plastic density and the s1 law, elastic unloading, and the
+// parameter validation.
+#include "pfem/io/case.hpp"
+#include "pfem/material/material.hpp"
+#include "pfem/material/powder_surfaces.hpp"
+
+#include <Eigen/LU>
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pfem::powder_cap_detail {
+// Test hook defined in powder_cap.cpp: scaled residuals of each local Newton solve.
+extern thread_local std::vector<double>* newton_trace;
+}  // namespace pfem::powder_cap_detail
+
+namespace {
+
+using namespace pfem;
+using nlohmann::json;
+
+enum Zone { kElastic = 0, kDP = 1, kApex = 2, kCap = 3, kCorner = 4 };
+constexpr int kEtaBar = kInternalOffset + 0, kEtaP = kInternalOffset + 1,
+              kZone = kInternalOffset + 4, kS1 = kInternalOffset + 5,
+              kIter = kInternalOffset + 6;
+
+// Cuadro 4.7 surfaces and hardening (SPEC §6.2) with an elastic modulus of a green compact: the
+// E = 0.1 MPa of Cuadro 4.7 cannot carry compaction pressures elastically (see the validation
+// test matpoint_cap); here E only sets the size of the strain steps used.
+json cuadro_47(double E = 20000) {
+  return {{"type", "powder_cap"}, {"E", E}, {"nu", 0.3}, {"density", 5.0},
+          {"reference_density", 7.85}, {"b1", 2.2}, {"b2", 1e-5}, {"s1_coefficient", 0.0075},
+          {"s1_exponent", 5.2}, {"s2", 1.0}, {"gamma", 0.9}};
+}
+// A generic set: non-unit s2, a visible cohesion and vertex zone, another Poisson ratio.
+json generic_set() {
+  return {{"type", "powder_cap"}, {"E", 5000}, {"nu", 0.25}, {"density", 5.0},
+          {"reference_density", 7.85}, {"b1", 1.3}, {"b2", 0.8}, {"s1_coefficient", 0.0075},
+          {"s1_exponent", 5.2}, {"s2", 0.7}, {"gamma", 0.5}};
+}
+
+struct Model {
+  MaterialConfig cfg;
+  std::unique_ptr<Material> mat;
+  powder::PowderParameters prm;
+  explicit Model(const json& j)
+      : cfg(parse_material_config(j, "material")), mat(make_material(cfg)),
+        prm(powder::parse_powder_parameters(cfg, false)) {}
+  StateVec state(const Voigt& stress) const {
+    StateVec s = StateVec::Zero();
+    s.segment<4>(kStressOffset) = stress;
+    s[kDensityOffset] = cfg.density;
+    mat->initialise_state(s);
+    return s;
+  }
+  MaterialPointOutput update(const StateVec& sn, const Voigt& E) const {
+    MaterialPointInput in;
+    in.E = E;
+    in.state_n = &sn;
+    in.dt = 1;
+    const Eigen::Matrix3d C = Eigen::Matrix3d::Identity() + 2 * powder::strain_tensor(E);
+    in.J = std::sqrt(C.determinant());
+    MaterialPointOutput out;
+    mat->update(in, out);
+    return out;
+  }
+};
+
+Voigt iso(double p) { return (Voigt() << p, p, p, 0).finished(); }
+
+double rel_tangent_error(const Model& m, const StateVec& sn, const Voigt& E, int zone) {
+  const MaterialPointOutput base = m.update(sn, E);
+  EXPECT_EQ(base.state[kZone], zone);
+  const double h = 1e-8;  // strain; round-off ~1e-16 |S| / h, truncation ~h^2 |S'''|, both << 1e-6
+  Mat4 fd;
+  for (int j = 0; j < 4; ++j) {
+    Voigt ep = E, em = E;
+    ep[j] += h;
+    em[j] -= h;
+    const MaterialPointOutput op = m.update(sn, ep), om = m.update(sn, em);
+    EXPECT_EQ(op.state[kZone], zone) << "FD stencil left the regime";
+    EXPECT_EQ(om.state[kZone], zone) << "FD stencil left the regime";
+    fd.col(j) = (op.S - om.S) / (2 * h);
+  }
+  return (fd - base.tangent).cwiseAbs().maxCoeff() / base.tangent.cwiseAbs().maxCoeff();
+}
+
+double pq_p(const Voigt& S) { return powder::mean_stress(S); }
+double pq_q(const Voigt& S) { return powder::deviatoric_norm(S); }
+
+// |phi1| scaled by the size of its terms; the cap in its degree-1 form scaled by s2 s1.
+double dp_residual(const Voigt& S, const powder::PowderParameters& m) {
+  const double p = pq_p(S), q = pq_q(S);
+  return std::abs(powder::phi_dp(p, q, m)) / (m.b2 + q + m.b1 * std::abs(p));
+}
+double cap_residual(const Voigt& S, double s1, const powder::PowderParameters& m) {
+  const double p = pq_p(S), q = pq_q(S);
+  return std::abs(std::sqrt(q * q + 0.5 * m.s2 * m.s2 * p * p) - m.s2 * s1) / (m.s2 * s1);
+}
+
+// One regime: the step (state_n, E), its expected zone, and which surfaces must hold.
+struct Case {
+  const char* name;
+  Voigt stress_n;
+  Voigt E;
+  int zone;
+};
+
+std::vector<Case> cases_for(const Model& m) {
+  // Sizes from the model: s1 at the state density, the DP-cap intersection, the moduli.
+  const double s1 = m.prm.s1(m.prm.eta0());
+  const double pb = powder::dp_cap_intersection(s1, m.prm);
+  const double K = m.prm.bulk_modulus(), G = m.prm.shear_modulus();
+  std::vector<Case> c;
+  // Elastic: well inside, a mixed small step.
+  c.push_back({"elastic", iso(0.5 * pb), Voigt(1e-6, -2e-6, 0.5e-6, 1e-6) * s1 / K, kElastic});
+  // DP: at p = pb/2 shear far beyond the line q = b2 - b1 p (trial q ~ 3x the line).
+  {
+    const double qline = m.prm.b2 - m.prm.b1 * 0.5 * pb;
+    const double g = 3 * qline / (std::sqrt(2.0) * G);
+    c.push_back({"dp", iso(0.5 * pb), Voigt(0.2 * g, -0.1 * g, -0.1 * g, g), kDP});
+  }
+  // Apex (regularised vertex): a tensile volumetric step from a stress-free state.
+  {
+    const double e = (m.prm.b2 / m.prm.b1 + 0.05 * s1) / K;
+    c.push_back({"apex", iso(0), Voigt(1.5 * e, 0.8 * e, 0.7 * e, 0.3 * e), kApex});
+  }
+  // Cap: compaction beyond the cap tip, little shear.
+  {
+    const double e = -0.8 * s1 / K;
+    c.push_back({"cap", iso(0.5 * pb), Voigt(e, 0.7 * e, 0.9 * e, 0.1 * e), kCap});
+  }
+  // Corner: p just beyond the intersection, shear far above both surfaces.
+  {
+    const double e = 0.8 * pb / K;  // volumetric strain bringing p to ~ 1.3 pb
+    const double qb = m.prm.b2 - m.prm.b1 * pb;
+    const double g = 3 * qb / (std::sqrt(2.0) * G);
+    c.push_back({"corner", iso(0.5 * pb), Voigt(e / 3 + 0.1 * g, e / 3, e / 3 - 0.1 * g, g),
+                 kCorner});
+  }
+  return c;
+}
+
+void check_model(const json& j, const char* set) {
+  Model m(j);
+  for (const Case& c : cases_for(m)) {
+    SCOPED_TRACE(fmt::format("{} / {}", set, c.name));
+    const StateVec sn = m.state(c.stress_n);
+    std::vector<double> trace;
+    powder_cap_detail::newton_trace = &trace;
+    const MaterialPointOutput out = m.update(sn, c.E);
+    powder_cap_detail::newton_trace = nullptr;
+    ASSERT_EQ(out.state[kZone], c.zone);
+
+    // Consistent tangent = central-difference derivative of S(E), 1e-6 relative (brief).
+    const double err = rel_tangent_error(m, sn, c.E, c.zone);
+    fmt::print("[{:8s} {:6s}] tangent rel. error {:.2e}, local Newton iterations {}, residuals:",
+               set, c.name, err, out.state[kIter]);
+    for (double r : trace) fmt::print(std::isnan(r) ? " |" : " {:.1e}", r);
+    fmt::print("\n");
+    EXPECT_LE(err, 1e-6);
+
+    // Local Newton: converged to round-off, and quadratically: once the scaled residual is
+    // below 1e-2, r_{k+1} <= 10 r_k^2 (the constants measured are ~2-4; iterates below 1e-14
+    // are at round-off and excluded). NaN in the trace separates successive solves.
+    if (!trace.empty()) {
+      EXPECT_LE(trace.back(), 1e-13);
+      EXPECT_LE(out.state[kIter], 8);
+      for (size_t k = 0; k + 1 < trace.size(); ++k)
+        if (trace[k] < 1e-2 && trace[k + 1] > 1e-14)  // false for NaN
+          EXPECT_LE(trace[k + 1], 10 * trace[k] * trace[k])
+              << "step " << k << ": " << trace[k] << " -> " << trace[k + 1];
+    }
+
+    // On the active surface(s) to 1e-10 relative (the return solves them to ~1e-14).
+    const double s1 = m.prm.s1(out.state[kEtaBar]);
+    EXPECT_NEAR(out.state[kS1], s1, 1e-12 * s1) << "s1 slot follows the s1 law of eta_bar";
+    if (c.zone == kDP || c.zone == kApex || c.zone == kCorner)
+      EXPECT_LE(dp_residual(out.S, m.prm), 1e-10);
+    if (c.zone == kCap || c.zone == kCorner) EXPECT_LE(cap_residual(out.S, s1, m.prm), 1e-10);
+    // Admissible w.r.t. the other surface.
+    const double p = pq_p(out.S), q = pq_q(out.S);
+    EXPECT_LE(powder::phi_dp(p, q, m.prm), 1e-10 * (m.prm.b2 + q + m.prm.b1 * std::abs(p)));
+    EXPECT_LE(std::sqrt(q * q + 0.5 * m.prm.s2 * m.prm.s2 * p * p), m.prm.s2 * s1 * (1 + 1e-10));
+
+    // Hardening by the plastic density: eta_p = eta_p,n exp(-Delta eps_v^p), with
+    // Delta eps_v^p = tr E - (p - p_n)/K from the elastic law alone (independent of the return).
+    const double dev_p = powder::strain_trace(c.E) - (p - pq_p(c.stress_n)) / m.prm.bulk_modulus();
+    const double eta_p = sn[kEtaP] * std::exp(-dev_p);
+    EXPECT_NEAR(out.state[kEtaP], eta_p, 1e-11 * eta_p);
+    EXPECT_NEAR(out.state[kEtaBar], std::max(sn[kEtaBar], eta_p), 1e-11 * eta_p);
+    if (c.zone == kDP) EXPECT_NEAR(dev_p, 0, 1e-13) << "DP flow is isochoric (A.21)";
+    if (c.zone == kCap || c.zone == kCorner) EXPECT_GT(out.state[kEtaBar], sn[kEtaBar]);
+    if (c.zone == kApex) EXPECT_GT(dev_p, 0) << "the regularised vertex dilates (A.22)";
+    // The deviatoric direction of the trial stress is kept (isotropy, flow along dev + 1).
+    const Mat4 C = powder::isotropic_tangent(m.prm.bulk_modulus(), m.prm.shear_modulus());
+    const Voigt dt = powder::stress_deviator(c.stress_n + C * c.E), ds = powder::stress_deviator(out.S);
+    if (pq_q(out.S) > 0)
+      EXPECT_LE((ds / pq_q(out.S) - dt / pq_q(c.stress_n + C * c.E)).norm(), 1e-12);
+  }
+}
+
+TEST(PowderCap, TangentSurfacesAndNewtonCuadro47) { check_model(cuadro_47(), "cuadro47"); }
+TEST(PowderCap, TangentSurfacesAndNewtonGenericSet) { check_model(generic_set(), "generic"); }
+
+TEST(PowderCap, ElasticUnloadingAfterCompaction) {
+  Model m(cuadro_47());
+  const double s1 = m.prm.s1(m.prm.eta0()), K = m.prm.bulk_modulus();
+  StateVec sn = m.state(iso(-1.0));
+  // Oedometric compaction in a few steps (reaches the cap), then one unloading step.
+  const Voigt load(0, -0.5 * s1 / K, 0, 0);
+  for (int i = 0; i < 6; ++i) {
+    const MaterialPointOutput o = m.update(sn, load);
+    sn = o.state;
+    sn.segment<4>(0) = o.S;
+  }
+  ASSERT_EQ(sn[kZone], kCap);
+  const Voigt unload = -0.3 * load;
+  const MaterialPointOutput o = m.update(sn, unload);
+  EXPECT_EQ(o.state[kZone], kElastic);
+  const Mat4 C = powder::isotropic_tangent(K, m.prm.shear_modulus());
+  const Voigt expect = sn.segment<4>(0) + C * unload;
+  EXPECT_LE((o.S - expect).cwiseAbs().maxCoeff(), 1e-12 * expect.cwiseAbs().maxCoeff());
+  EXPECT_LE((o.tangent - C).cwiseAbs().maxCoeff(), 1e-12 * C.cwiseAbs().maxCoeff());
+  EXPECT_EQ(o.state[kEtaBar], sn[kEtaBar]);
+  EXPECT_EQ(o.state[kEtaP], sn[kEtaP]);
+  // Reloading by the same amount returns to the cap state elastically (no hardening on the way).
+  StateVec s2 = o.state;
+  s2.segment<4>(0) = o.S;
+  const MaterialPointOutput back = m.update(s2, -unload);
+  EXPECT_LE((back.S - sn.segment<4>(0)).cwiseAbs().maxCoeff(),
+            1e-10 * sn.segment<4>(0).cwiseAbs().maxCoeff());
+  EXPECT_EQ(back.state[kEtaBar], sn[kEtaBar]);
+}
+
+TEST(PowderCap, InterfaceAndNames) {
+  Model m(cuadro_47());
+  EXPECT_EQ(m.mat->type(), "powder_cap");
+  EXPECT_FALSE(m.mat->symmetric_tangent());
+  const std::vector<std::string> names = m.mat->internal_names();
+  ASSERT_EQ(names.size(), 7u);
+  EXPECT_EQ(names[0], "eta_bar");
+  EXPECT_EQ(names[4], "zone");
+  EXPECT_NEAR(m.mat->reference_density, 7.85 * units::g_per_cm3, 1e-24);
+  const StateVec s = m.state(iso(0));
+  EXPECT_NEAR(s[kEtaBar], 5.0 / 7.85, 1e-15);
+  EXPECT_NEAR(s[kS1], 0.0075 * std::pow(5.0, 5.2), 1e-12 * s[kS1]);
+}
+
+void expect_input_error(const json& j, const std::string& fragment) {
+  try {
+    Model m(j);
+    ADD_FAILURE() << "accepted: " << j.dump();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos)
+        << "message '" << e.what() << "' lacks '" << fragment << "'";
+  }
+}
+
+TEST(PowderCap, ParameterValidation) {
+  json j = cuadro_47();
+  j["bogus"] = 1;
+  expect_input_error(j, "material.bogus");
+  j = cuadro_47();
+  j.erase("b1");
+  expect_input_error(j, "material.b1");
+  j = cuadro_47();
+  j["gamma"] = 1.5;
+  expect_input_error(j, "material.gamma");
+  expect_input_error(j, "(0, 1]");
+  j = cuadro_47();
+  j["s2"] = -1;
+  expect_input_error(j, "material.s2");
+  j = cuadro_47();
+  j["reference_density"] = 4.0;  // below the initial density 5.0
+  expect_input_error(j, "material.reference_density");
+  j = cuadro_47();
+  j["s1_coefficient"] = "big";
+  expect_input_error(j, "material.s1_coefficient");
+  // gamma is optional (default 0.9); xi is accepted (shared block with powder_flow) and unused.
+  j = cuadro_47();
+  j.erase("gamma");
+  j["xi"] = 0.9;
+  EXPECT_NO_THROW(Model{j});
+}
+
+// Random steps from random admissible states (both parameter sets): every return succeeds, the
+// result is admissible, the zone's surfaces hold to 1e-10, and away from regime boundaries the
+// tangent matches central differences. Guards the regime selection (cap first, then DP/vertex,
+// then corner) against trial states the hand-picked cases miss.
+TEST(PowderCap, RandomStepsAreAdmissible) {
+  for (const json& j : {cuadro_47(), generic_set()}) {
+    Model m(j);
+    const double s1 = m.prm.s1(m.prm.eta0()), K = m.prm.bulk_modulus();
+    std::srand(12345);
+    auto uni = [] { return 2.0 * std::rand() / RAND_MAX - 1; };
+    std::array<int, 5> count{};
+    int fd_checked = 0;
+    double worst_fd = 0;
+    for (int k = 0; k < 3000; ++k) {
+      // A state inside the elastic domain: a random point scaled into the cap/DP region.
+      const double pn = -std::sqrt(2.0) * s1 * 0.95 * (0.5 * (uni() + 1));
+      const double qmax = std::min(m.prm.b2 - m.prm.b1 * pn,
+                                   m.prm.s2 * std::sqrt(std::max(0.0, s1 * s1 - 0.5 * pn * pn)));
+      Voigt dir(uni(), uni(), uni(), uni());
+      Voigt dev = powder::stress_deviator(dir);
+      const double dn = powder::deviatoric_norm(dir);
+      const Voigt sig = iso(pn) + (dn > 0 ? 0.95 * (0.5 * (uni() + 1)) * qmax / dn : 0.0) * dev;
+      const StateVec sn = m.state(sig);
+      const double mag = std::pow(10.0, -1 - 2 * (0.5 * (uni() + 1))) * s1 / K * 10;
+      const Voigt E = mag * Voigt(uni(), uni(), uni(), uni());
+      MaterialPointOutput out;
+      ASSERT_NO_THROW(out = m.update(sn, E)) << "state " << sig.transpose() << " E " << E.transpose();
+      const int zone = static_cast<int>(out.state[kZone]);
+      ++count[zone];
+      const double s1n = m.prm.s1(out.state[kEtaBar]);
+      const double p = pq_p(out.S), q = pq_q(out.S);
+      EXPECT_LE(powder::phi_dp(p, q, m.prm), 1e-10 * (m.prm.b2 + q + m.prm.b1 * std::abs(p)));
+      EXPECT_LE(std::sqrt(q * q + 0.5 * m.prm.s2 * m.prm.s2 * p * p), m.prm.s2 * s1n * (1 + 1e-10));
+      if (zone == kDP || zone == kApex || zone == kCorner) EXPECT_LE(dp_residual(out.S, m.prm), 1e-10);
+      if (zone == kCap || zone == kCorner) EXPECT_LE(cap_residual(out.S, s1n, m.prm), 1e-10);
+      // Tangent: only where the FD stencil stays in the zone (checked inside).
+      bool same = true;
+      const double h = 1e-8;
+      Mat4 fd;
+      for (int c = 0; c < 4 && same; ++c) {
+        Voigt ep = E, em = E;
+        ep[c] += h, em[c] -= h;
+        const MaterialPointOutput a = m.update(sn, ep), b = m.update(sn, em);
+        same = a.state[kZone] == zone && b.state[kZone] == zone;
+        fd.col(c) = (a.S - b.S) / (2 * h);
+      }
+      if (same) {
+        const double e = (fd - out.tangent).cwiseAbs().maxCoeff() / out.tangent.cwiseAbs().maxCoeff();
+        worst_fd = std::max(worst_fd, e);
+        ++fd_checked;
+      }
+    }
+    fmt::print("random steps: elastic {}, DP {}, vertex {}, cap {}, corner {}; FD-checked {}, worst "
+               "tangent error {:.2e}\n",
+               count[0], count[1], count[2], count[3], count[4], fd_checked, worst_fd);
+    // Same 1e-6 as the hand-picked cases (stencils that leave the zone are skipped).
+    EXPECT_LE(worst_fd, 1e-6);
+    for (int z = 0; z < 5; ++z) EXPECT_GT(count[z], 0) << "zone " << z << " never visited";
+  }
+}
+
+// eta_p below eta_bar (after dilatant vertex flow): cap compaction first closes the gap without
+// hardening, then eta_bar grows again (the max of A.5 on the plastic density).
+TEST(PowderCap, HardeningResumesAtThePreviousMaximum) {
+  Model m(cuadro_47());
+  const double s1 = m.prm.s1(m.prm.eta0()), K = m.prm.bulk_modulus();
+  StateVec sn = m.state(iso(0));
+  sn[kEtaP] = sn[kEtaBar] * std::exp(-0.05);  // as after 5 % plastic dilatancy
+  // Trial p = -1.6 s1, just beyond the tip -sqrt2 s1: plastic compaction ~0.19 s1/K = 4e-4,
+  // far below the 5 % gap: eta_bar and s1 stay (perfectly plastic cap).
+  const double e = -1.6 * s1 / K / 3;
+  const Voigt small(e, e, e, 0);
+  const MaterialPointOutput a = m.update(sn, small);
+  ASSERT_EQ(a.state[kZone], kCap);
+  EXPECT_EQ(a.state[kEtaBar], sn[kEtaBar]);
+  EXPECT_GT(a.state[kEtaP], sn[kEtaP]);
+  EXPECT_LE(cap_residual(a.S, s1, m.prm), 1e-10);
+  // 40x: trial p = -64 s1, plastic compaction ~0.12 > 0.05: the plastic density passes the old
+  // maximum and eta_bar = eta_p again.
+  const MaterialPointOutput b = m.update(sn, small * 40.0);
+  ASSERT_EQ(b.state[kZone], kCap);
+  EXPECT_GT(b.state[kEtaBar], sn[kEtaBar]);
+  EXPECT_EQ(b.state[kEtaBar], b.state[kEtaP]);
+  EXPECT_LE(cap_residual(b.S, m.prm.s1(b.state[kEtaBar]), m.prm), 1e-10);
+}
+
+}  // namespace
