@@ -24,6 +24,20 @@ namespace {
 
 constexpr int kExitOk = 0, kExitInternal = 1, kExitInput = 2, kExitNumerical = 3;
 
+// Runs a subcommand, mapping its exceptions to the exit codes: InputError -> 2, any other -> 1.
+template <class Body>
+int with_exit_codes(Body&& body) {
+  try {
+    return body();
+  } catch (const pfem::InputError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitInput;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "internal error: {}\n", e.what());
+    return kExitInternal;
+  }
+}
+
 void print_warnings(const pfem::CaseConfig& config) {
   for (const auto& w : config.warnings) fmt::print(stderr, "warning: {}\n", w);
 }
@@ -48,7 +62,7 @@ void print_model_summary(const pfem::CaseConfig& config, const pfem::Simulation&
 // (the rows computed so far are written), 0 success.
 int run_matpoint(const std::string& case_path, std::string csv, const std::string& png,
                  bool quiet) {
-  try {
+  return with_exit_codes([&] {
     const pfem::MaterialPointCase c = pfem::load_material_point_case(case_path);
     const std::unique_ptr<pfem::Material> material = pfem::make_material(c.material);
     if (csv.empty())
@@ -100,13 +114,7 @@ int run_matpoint(const std::string& case_path, std::string csv, const std::strin
       return kExitNumerical;
     }
     return kExitOk;
-  } catch (const pfem::InputError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return kExitInput;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "internal error: {}\n", e.what());
-    return kExitInternal;
-  }
+  });
 }
 
 }  // namespace
@@ -146,7 +154,7 @@ int main(int argc, char** argv) {
   if (plot->parsed()) return pfem::cli::run_plot_command(plot_options);  // 0 or 2
   if (matpoint->parsed()) return run_matpoint(case_path, matpoint_csv, matpoint_png, quiet);
 
-  try {
+  return with_exit_codes([&] {
     const pfem::CaseConfig config = pfem::load_case_file(case_path);
     print_warnings(config);
     if (check->parsed()) {
@@ -186,11 +194,5 @@ int main(int argc, char** argv) {
     }
     if (!quiet) fmt::print("results in {}: run.pvd (ParaView), history.csv, summary.json\n", out_dir);
     return kExitOk;
-  } catch (const pfem::InputError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return kExitInput;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "internal error: {}\n", e.what());
-    return kExitInternal;
-  }
+  });
 }

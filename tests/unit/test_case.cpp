@@ -1051,3 +1051,13 @@ TEST(CaseFile, UnknownPngFieldIsAnErrorNamingItsPath) {
   j["output"]["png"]["field"] = "contact_pressure";
   EXPECT_EQ(error_of(j), "<no error>");
 }
+
+TEST(CaseFile, NewtonLineSearchIsOptInAndTypeChecked) {
+  json j = minimal();
+  EXPECT_FALSE(parse_case(j).newton.line_search);
+  j["newton"] = json::parse(R"({"line_search": true})");
+  EXPECT_TRUE(parse_case(j).newton.line_search);
+  j["newton"]["line_search"] = "yes";
+  const std::string msg = error_of(j);
+  EXPECT_NE(msg.find("newton.line_search"), std::string::npos) << msg;
+}

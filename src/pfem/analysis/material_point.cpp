@@ -2,136 +2,71 @@
 #include "pfem/analysis/material_point.hpp"
 
 #include "pfem/fem/triangle_kernel.hpp"
+#include "pfem/io/json_reader.hpp"
 
 #include <Eigen/LU>
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <optional>
-#include <set>
-#include <sstream>
 
 namespace pfem {
 
 namespace {
 
 using json = nlohmann::json;
+using json_reader::fail;
+using json_reader::got;
+using json_reader::gt;
+using json_reader::index;
+using json_reader::Node;
 const char* const kComponent[4] = {"xx", "yy", "zz", "xy"};
 
 // ---------------------------------------------------------------- parsing helpers
-// A small equivalent of the case parser's Node (io/case.cpp): path-qualified messages, keys
-// registered as they are read, unknown keys rejected with the nearest known key suggested.
+// Objects are read through the case parser's Node (io/json_reader.hpp); the resolved values it
+// mirrors are not used here. Two readers keep this driver's own messages: a positive number
+// reports a non-finite value as out of range, and an integer must be below 1e15 in magnitude
+// (else "expected an integer") and is quoted as converted when out of range.
 
-[[noreturn]] void fail(const std::string& path, const std::string& msg) {
-  throw InputError((path.empty() ? "(top level)" : path) + ": " + msg);
+double positive_or(Node& n, const std::string& key, double def) {
+  const json* v = n.find(key);
+  if (v && v->is_number() && !std::isfinite(v->get<double>()))
+    fail(n.at(key), "must be > 0, got " + v->dump());
+  return n.number_or(key, def, gt(0));
 }
 
-size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
-                        std::tolower(static_cast<unsigned char>(b[j - 1]));
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (same ? 0 : 1)});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
+long long integer_or(Node& n, const std::string& key, long long def, long long lo, long long hi) {
+  const json* v = n.find(key);
+  if (!v) return def;
+  long long x = 0;
+  if (v->is_number_integer() && !(v->is_number_unsigned() && v->get<unsigned long long>() > 1e15))
+    x = v->get<long long>();
+  else if (v->is_number_float() && std::isfinite(v->get<double>()) &&
+           v->get<double>() == std::floor(v->get<double>()) && std::fabs(v->get<double>()) < 1e15)
+    x = static_cast<long long>(v->get<double>());
+  else
+    fail(n.at(key), "expected an integer, got " + v->dump());
+  if (x < lo || x > hi) fail(n.at(key), fmt::format("must be in [{}, {}], got {}", lo, hi, x));
+  return x;
 }
-
-std::string suggestion(const std::string& word, const std::set<std::string>& candidates) {
-  size_t best = 3;
-  std::string pick;
-  for (const std::string& c : candidates) {
-    const size_t d = edit_distance(word, c);
-    if (d < best && d < std::max(word.size(), c.size())) best = d, pick = c;
-  }
-  return pick.empty() ? "" : " (did you mean '" + pick + "'?)";
-}
-
-class Obj {
- public:
-  Obj(const json& j, std::string path) : j_(j), path_(std::move(path)) {
-    if (!j.is_object()) fail(path_, std::string("expected an object, got ") + j.type_name());
-  }
-  std::string at(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  const std::string& path() const { return path_; }
-
-  const json* find(const std::string& key) {
-    known_.insert(key);
-    const auto it = j_.find(key);
-    return it == j_.end() ? nullptr : &*it;
-  }
-  const json& need(const std::string& key) {
-    if (const json* v = find(key)) return *v;
-    std::string hint;
-    for (const auto& item : j_.items())
-      if (!known_.count(item.key()) && edit_distance(item.key(), key) <= 2)
-        hint = " (is '" + item.key() + "' a misspelling?)";
-    fail(at(key), "required value is missing" + hint);
-  }
-  double number_or(const std::string& key, double def, double lo, bool lo_open) {
-    const json* v = find(key);
-    if (!v) return def;
-    if (!v->is_number()) fail(at(key), std::string("expected a number, got ") + v->type_name());
-    const double x = v->get<double>();
-    if (!std::isfinite(x) || (lo_open ? !(x > lo) : !(x >= lo)))
-      fail(at(key), fmt::format("must be {} {}, got {}", lo_open ? ">" : ">=", lo, v->dump()));
-    return x;
-  }
-  long long integer_or(const std::string& key, long long def, long long lo, long long hi) {
-    const json* v = find(key);
-    if (!v) return def;
-    long long x = 0;
-    if (v->is_number_integer() && !(v->is_number_unsigned() && v->get<unsigned long long>() > 1e15))
-      x = v->get<long long>();
-    else if (v->is_number_float() && std::isfinite(v->get<double>()) &&
-             v->get<double>() == std::floor(v->get<double>()) && std::fabs(v->get<double>()) < 1e15)
-      x = static_cast<long long>(v->get<double>());
-    else
-      fail(at(key), "expected an integer, got " + v->dump());
-    if (x < lo || x > hi) fail(at(key), fmt::format("must be in [{}, {}], got {}", lo, hi, x));
-    return x;
-  }
-  std::string text_or(const std::string& key, const std::string& def) {
-    const json* v = find(key);
-    if (!v) return def;
-    if (!v->is_string()) fail(at(key), std::string("expected a string, got ") + v->type_name());
-    return v->get<std::string>();
-  }
-  void finish() const {
-    for (const auto& item : j_.items())
-      if (!known_.count(item.key()))
-        fail(path_, "unknown key '" + item.key() + "'" + suggestion(item.key(), known_));
-  }
-
- private:
-  const json& j_;
-  std::string path_;
-  std::set<std::string> known_;
-};
 
 // [a, b, c, d]: 4 entries, numbers or (if allow_null) null; nullopt entries for null.
 std::array<std::optional<double>, 4> four(const json& v, const std::string& path, bool allow_null,
                                           const std::string& layout) {
   const std::string expect = "expected an array of 4 " +
                              std::string(allow_null ? "numbers or nulls " : "numbers ") + layout;
-  if (!v.is_array()) fail(path, expect + ", got " + v.type_name());
+  if (!v.is_array()) fail(path, expect + ", " + got(v));
   if (v.size() != 4) fail(path, expect + ", got " + std::to_string(v.size()) + " entries");
   std::array<std::optional<double>, 4> out;
   for (size_t i = 0; i < 4; ++i) {
-    const std::string p = path + "[" + std::to_string(i) + "]";
+    const std::string p = index(path, i);
     if (v[i].is_null() && allow_null) continue;
     if (!v[i].is_number())
-      fail(p, std::string("expected a number") + (allow_null ? " or null" : "") + ", got " +
-                  v[i].type_name());
+      fail(p, std::string("expected a number") + (allow_null ? " or null" : "") + ", " + got(v[i]));
     const double x = v[i].get<double>();
     if (!std::isfinite(x)) fail(p, "expected a finite number, got " + v[i].dump());
     out[i] = x;
@@ -140,11 +75,12 @@ std::array<std::optional<double>, 4> four(const json& v, const std::string& path
 }
 
 MaterialPointLeg parse_leg(const json& j, const std::string& path) {
-  Obj n(j, path);
+  json resolved;
+  Node n(j, path, resolved);
   MaterialPointLeg leg;
   leg.name = n.text_or("name", "");
-  leg.increments = static_cast<int>(n.integer_or("increments", 1, 1, 100000000));
-  leg.duration = n.number_or("duration", 1.0, 0, true);
+  leg.increments = static_cast<int>(integer_or(n, "increments", 1, 1, 100000000));
+  leg.duration = positive_or(n, "duration", 1.0);
   std::array<std::optional<double>, 4> strain, stress;
   if (const json* v = n.find("strain"))
     strain = four(*v, n.at("strain"), true, "[exx, eyy, ezz, gxy] (null: stress-controlled)");
@@ -152,7 +88,7 @@ MaterialPointLeg parse_leg(const json& j, const std::string& path) {
     stress = four(*v, n.at("stress"), true, "[sxx, syy, szz, sxy] (null: strain-controlled)");
   for (int i = 0; i < 4; ++i) {
     if (strain[i] && stress[i])
-      fail(n.at("stress") + "[" + std::to_string(i) + "]",
+      fail(index(n.at("stress"), i),
            std::string("component ") + kComponent[i] +
                " is already strain-controlled (" + n.at("strain") +
                "); give each component in exactly one of 'strain' and 'stress' (null in the other)");
@@ -165,58 +101,6 @@ MaterialPointLeg parse_leg(const json& j, const std::string& path) {
   }
   n.finish();
   return leg;
-}
-
-// JSON text -> json, rejecting syntax errors and duplicate keys (with their path).
-json parse_json_text(const std::string& text, const std::string& file) {
-  struct Frame {
-    bool array = false;
-    size_t index = 0;
-    std::string key;
-    std::set<std::string> keys;
-  };
-  std::vector<Frame> stack;
-  std::string duplicate;
-  auto path_of = [&](size_t depth) {
-    std::string p;
-    for (size_t i = 0; i < depth; ++i)
-      p = stack[i].array ? p + "[" + std::to_string(stack[i].index) + "]"
-                         : (p.empty() ? stack[i].key : p + "." + stack[i].key);
-    return p;
-  };
-  auto element_done = [&] {
-    if (!stack.empty() && stack.back().array) ++stack.back().index;
-  };
-  json::parser_callback_t cb = [&](int, json::parse_event_t ev, json& parsed) {
-    switch (ev) {
-      case json::parse_event_t::object_start: stack.emplace_back(); break;
-      case json::parse_event_t::array_start: stack.emplace_back().array = true; break;
-      case json::parse_event_t::key: {
-        const std::string k = parsed.get<std::string>();
-        if (!stack.back().keys.insert(k).second && duplicate.empty()) {
-          const std::string p = path_of(stack.size() - 1);
-          duplicate = (p.empty() ? k : p + "." + k) + ": duplicate key '" + k + "'";
-        }
-        stack.back().key = k;
-        break;
-      }
-      case json::parse_event_t::value: element_done(); break;
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        stack.pop_back();
-        element_done();
-        break;
-    }
-    return true;
-  };
-  json j;
-  try {
-    j = json::parse(text, cb, /*allow_exceptions=*/true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
-    throw InputError(file + ": not valid JSON: " + e.what());
-  }
-  if (!duplicate.empty()) throw InputError(file + ": " + duplicate);
-  return j;
 }
 
 // ---------------------------------------------------------------- kinematics of one step
@@ -312,33 +196,34 @@ std::string leg_label(const MaterialPointCase& c, size_t i) {
 MaterialPointCase parse_material_point_case(const nlohmann::json& j, const std::string& source) {
   MaterialPointCase c;
   c.source_path = source;
-  Obj root(j, "");
+  json resolved;
+  Node root(j, "", resolved);
   c.title = root.text_or("title", "");
   if (const json* u = root.find("units"))
     if (!u->is_string() || u->get<std::string>() != "mm-N-s-MPa")
       fail(root.at("units"), "must be 'mm-N-s-MPa', got " + u->dump());
   c.material = parse_material_config(root.need("material"), root.at("material"));
 
-  if (const json* init = root.find("initial")) {
-    Obj n(*init, root.at("initial"));
+  {
+    Node n = root.child("initial");
     if (const json* s = n.find("stress")) {
       const auto v = four(*s, n.at("stress"), false, "[sxx, syy, szz, sxy] (MPa)");
       for (int i = 0; i < 4; ++i) c.initial_stress[i] = *v[i];
     }
-    c.initial_density = n.number_or("density", 0, 0, true) * units::g_per_cm3;
+    c.initial_density = positive_or(n, "density", 0) * units::g_per_cm3;
     n.finish();
   }
 
   const json& legs = root.need("legs");
-  if (!legs.is_array()) fail(root.at("legs"), std::string("expected an array, got ") + legs.type_name());
+  if (!legs.is_array()) fail(root.at("legs"), "expected an array, " + got(legs));
   if (legs.empty()) fail(root.at("legs"), "needs at least one leg");
   for (size_t i = 0; i < legs.size(); ++i)
-    c.legs.push_back(parse_leg(legs[i], "legs[" + std::to_string(i) + "]"));
+    c.legs.push_back(parse_leg(legs[i], index("legs", i)));
 
-  if (const json* solver = root.find("solver")) {
-    Obj n(*solver, root.at("solver"));
-    c.stress_tolerance = n.number_or("tolerance", c.stress_tolerance, 0, true);
-    c.max_iterations = static_cast<int>(n.integer_or("max_iterations", c.max_iterations, 1, 100000));
+  {
+    Node n = root.child("solver");
+    c.stress_tolerance = positive_or(n, "tolerance", c.stress_tolerance);
+    c.max_iterations = static_cast<int>(integer_or(n, "max_iterations", c.max_iterations, 1, 100000));
     n.finish();
   }
   root.finish();
@@ -346,12 +231,8 @@ MaterialPointCase parse_material_point_case(const nlohmann::json& j, const std::
 }
 
 MaterialPointCase load_material_point_case(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open material-point case");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(path + ": cannot read material-point case");
-  return parse_material_point_case(parse_json_text(text.str(), path), path);
+  return parse_material_point_case(
+      json_reader::load_json_file(path, "material-point case", /*label_top_level=*/false), path);
 }
 
 std::vector<MaterialPointRow> run_material_point(const Material& material,

@@ -140,6 +140,9 @@ struct NewtonConfig {
   double displacement_tolerance = 1e-8;       // relative to the increment norm
   double penetration_tolerance = 1e-3;        // relative to h (used by contact)
   std::string linear_solver = "auto";         // auto | cholmod | umfpack
+  // Backtracking line search (halve a correction that raises the residual or inverts an
+  // element). Off by default: with contact-set changes a rising residual is normal Newton.
+  bool line_search = false;
 };
 
 struct RemeshConfig {

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 
 namespace pfem {
@@ -475,6 +476,21 @@ StepReport Simulation::advance(double dt) {
           linearise_first = true;
         }
   std::vector<Vec2> du_eval(n);
+  // Backtracking line search (newton.line_search): when a full Newton correction increases the
+  // residual norm or inverts an element, it is halved (up to kMaxBacktracks times) before the
+  // next solve. With non-smooth, softening-prone tangents (powder cap/DP corners) the full step
+  // can overshoot far from the converged state.
+  constexpr int kMaxBacktracks = 6;
+  double accepted_res = std::numeric_limits<double>::infinity();
+  int backtracks = 0;
+  double step_fraction = 1;
+  std::vector<Vec2> last_correction(n, Vec2::Zero());
+  auto backtrack = [&]() {
+    step_fraction *= 0.5;
+    for (std::size_t i = 0; i < n; ++i) du[i] -= step_fraction * last_correction[i];
+    ++backtracks;
+    ++report.line_search_cuts;
+  };
   for (int it = 1; it <= config_.newton.max_iterations + 1; ++it) {
     t_asm = Clock::now();
     const bool linearised = linearise_first && it == 1;
@@ -492,6 +508,7 @@ StepReport Simulation::advance(double dt) {
       }
     }
     bool element_failure = false;
+    std::string material_failure;
 #pragma omp parallel for schedule(static) if (ne > kParallelMinItems)
     for (std::size_t e = 0; e < ne; ++e) {
       const Triangle& t = triangles_[e];
@@ -511,7 +528,17 @@ StepReport Simulation::advance(double dt) {
       in.J = d.J;
       MaterialPointOutput out;
       const Material& mat = *model_.materials[model_.bodies[triangle_body_[e]].material];
-      mat.update(in, out);
+      // A material that cannot return a state throws; an exception must not leave the
+      // (possibly parallel) loop, so it becomes an element failure with its message.
+      try {
+        mat.update(in, out);
+      } catch (const std::exception& ex) {
+#pragma omp critical(pfem_material_failure)
+        if (material_failure.empty())
+          material_failure = fmt::format("element {} ({}): {}", e, mat.type(), ex.what());
+        element_failure = true;
+        continue;
+      }
       Vec6 fe = internal_force(g, B, out.S);
       Mat6 Ke = tangent_stiffness(g, B, out.tangent, out.S, type);
       if (linearised) {
@@ -574,9 +601,19 @@ StepReport Simulation::advance(double dt) {
     contact_trial_ = cstats;
     pen_change_ = pen_change;
     symmetric = material_symmetric && interface_symmetric;
+    // The previous iterate can be backtracked to unless it was the linearised first one (its
+    // residual measures another function).
+    const bool can_backtrack = config_.newton.line_search && it > 1 &&
+                               !(linearise_first && it == 2) && backtracks < kMaxBacktracks;
     if (element_failure) {
-      report.message = fmt::format("inverted element in Newton iteration {}", it);
       times_.assemble += seconds_since(t_asm);
+      if (can_backtrack) {
+        backtrack();
+        continue;
+      }
+      report.message = material_failure.empty()
+                           ? fmt::format("inverted element in Newton iteration {}", it)
+                           : fmt::format("Newton iteration {}: {}", it, material_failure);
       return report;
     }
     // Residual R = F_ext - F_int - M((1 - alpha_B) a_{n+1} + alpha_B a_n) - a_R M v (eq. 2.19).
@@ -621,6 +658,13 @@ StepReport Simulation::advance(double dt) {
       report.converged = true;
       break;
     }
+    if (can_backtrack && res > accepted_res) {
+      backtrack();
+      continue;
+    }
+    accepted_res = linearised ? std::numeric_limits<double>::infinity() : res;
+    backtracks = 0;
+    step_fraction = 1;
     if (it > config_.newton.max_iterations) {
       report.message = fmt::format("Newton did not converge in {} iterations (residual {:.3e})",
                                    config_.newton.max_iterations, rel_res);
@@ -641,6 +685,11 @@ StepReport Simulation::advance(double dt) {
         if (q < 0) continue;
         du[i][c] += delta[q];
         dnorm += delta[q] * delta[q];
+      }
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 2; ++c) {
+        const int32_t q = dofs.eq[2 * i + c];
+        last_correction[i][c] = q < 0 ? 0.0 : delta[q];
       }
     du_norm_ref = 0;
     for (std::size_t i = 0; i < n; ++i) du_norm_ref += du[i].squaredNorm();

@@ -22,6 +22,7 @@ struct PhaseTimes {
 struct StepReport {
   bool converged = false;
   int iterations = 0;
+  int line_search_cuts = 0;   // Newton corrections halved by the backtracking line search
   double residual = 0;        // final relative residual norm
   double displacement = 0;    // final relative correction norm
   bool remeshed = false;
