@@ -109,3 +109,40 @@ TEST(Simulation, SummaryListsCaseFileWarnings) {
   ASSERT_GE(summary["warnings"].size(), cfg.warnings.size());
   EXPECT_EQ(summary["warnings"][0].get<std::string>(), cfg.warnings[0]);
 }
+
+// Contract of Simulation::advance: a step that does not converge changes nothing (time,
+// increment count, positions), whatever ended the Newton loop, including a line-search cut in
+// its last iteration (that path once fell through and accepted an unconverged step).
+TEST(Simulation, FailedStepWithLineSearchChangesNothing) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["materials"]["m"] = json::parse(R"({"type": "powder_cap", "E": 20000, "nu": 0.3,
+      "density": 3.4, "reference_density": 7.85, "b1": 2.2, "b2": 1e-5,
+      "s1_coefficient": 0.0075, "s1_exponent": 5.2, "s2": 1, "gamma": 0.9, "xi": 0.9})");
+  j["boundary_conditions"] = json::parse(R"([
+    {"select": {"segment": [1, 0, 5, 0]}, "type": "fixed", "components": ["x", "y"]},
+    {"select": {"segment": [1, 3, 5, 3]}, "type": "displacement", "components": ["y"],
+     "value": [-0.6]}])");
+  j["time"] = json::parse(R"({"scheme": "quasi_static", "dt": 0.2, "end_time": 1.0})");
+  j["newton"] = json::parse(R"({"line_search": true, "max_iterations": 2,
+                                "residual_tolerance": 1e-14})");
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  int failures = 0;
+  for (int k = 0; k < 5; ++k) {
+    const double t0 = sim.time();
+    const std::size_t inc0 = sim.increment();
+    const std::vector<Vec2> x0 = sim.model().particles.x;
+    const StepReport r = sim.advance(0.2);
+    if (r.converged) {
+      EXPECT_GT(sim.time(), t0);
+      continue;
+    }
+    ++failures;
+    EXPECT_FALSE(r.message.empty());
+    EXPECT_EQ(sim.time(), t0) << r.message;
+    EXPECT_EQ(sim.increment(), inc0) << r.message;
+    EXPECT_EQ(sim.model().particles.x, x0) << r.message;
+  }
+  // Two iterations to 1e-14 on a yielding powder cannot all converge: the contract is exercised.
+  EXPECT_GT(failures, 0);
+}

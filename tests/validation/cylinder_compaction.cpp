@@ -194,11 +194,11 @@ TEST(Validation, CylinderCompaction) {
 }
 
 // Check 5 (issue text: "with Norton-Hoff wall friction the ratio drops (report it)").
-// DISABLED: fails on the current engine. The second increment stops at its first Newton
-// iteration because a Gauss-point state of the powder_cap model has no valid density/eta_bar
-// (powder_cap.cpp, "state without density"): a non-finite internal variable returned in the
-// first, converged increment with wall friction is smoothed to the particles. To be fixed with
-// the powder_cap model (issue 4); run with --gtest_also_run_disabled_tests.
+// DISABLED: fails on the current engine. With Norton-Hoff wall friction the global Newton
+// stalls at t = 1.04 s of 48 (residual ~1.9e-3 after 25 iterations, 6 cut-backs), even with the
+// line search: the cap's soft non-symmetric corner tangent together with the viscous friction
+// tangent at the wall. To be fixed with the powder models (issue 4); run with
+// --gtest_also_run_disabled_tests.
 TEST(Validation, DISABLED_CylinderCompactionWallFriction) {
   validation::ResultTable table("results_wall_friction.csv");
   const CompactionRun r = run_compaction(false);

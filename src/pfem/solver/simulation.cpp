@@ -696,6 +696,24 @@ StepReport Simulation::advance(double dt) {
     report.displacement = std::sqrt(dnorm) / std::max(std::sqrt(du_norm_ref), 1e-300);
   }
 
+  // The loop can also end on a line-search cut in its last iteration.
+  if (!report.converged) {
+    if (report.message.empty())
+      report.message = fmt::format("Newton did not converge in {} iterations (residual {:.3e}, "
+                                   "last correction halved by the line search)",
+                                   config_.newton.max_iterations, report.residual);
+    return report;
+  }
+  // A converged increment whose material state is not finite (an internal variable the forces do
+  // not see) must not be smoothed to the particles: reject it like a failed increment.
+  for (std::size_t e = 0; e < ne; ++e)
+    if (!gauss_new_[e].allFinite()) {
+      report.converged = false;
+      report.message = fmt::format(
+          "element {} ({}): the material returned a non-finite state", e,
+          model_.materials[model_.bodies[triangle_body_[e]].material]->type());
+      return report;
+    }
   // Converged: reactions, transfer, then move the particles.
   for (std::size_t k = 0; k < model_.dirichlet.size(); ++k) {
     Vec2 r = Vec2::Zero();
