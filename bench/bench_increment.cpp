@@ -15,6 +15,17 @@
 //     METIS permutation given to CHOLMOD, fresh or reused from the previous mesh).
 // --timed K times increments 2..K+1 and keeps the fastest (the least disturbed on a shared
 // machine); --no-orderings skips the ordering study (half the run time at 1e6).
+//
+// --increments N (N >= 2) runs a different study instead: the reuse of the stiffness pattern and
+// of the solver's symbolic analysis across increments (Simulation keeps both while the
+// connectivity, the numbering and the compressed structure are unchanged). For each size, the
+// block is advanced N increments twice, with remeshing.every = 0 (kept mesh) and every = 1
+// (remeshed each increment), and the phases of increment 1 (fresh pattern + analysis) are set
+// against the mean of increments 2..N. Whether the engine could reuse them is decided here with
+// the engine's own criteria (same ordered connectivity and numbering; same compressed structure),
+// since the engine does not report it. One throwaway increment per size first takes the
+// process warm-up out of the first case. The case runs to t = 1 s in 10 steps: N <= 10 stays
+// within the load ramp.
 #include "pfem/fem/triangle_kernel.hpp"
 #include "pfem/geometry/alpha_shape_mesh.hpp"
 #include "pfem/io/case.hpp"
@@ -38,6 +49,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -595,6 +607,224 @@ std::string tables(const std::vector<Result>& rs, int reps) {
   return o.str();
 }
 
+// ---------------------------------------------------------------------------------------------
+// Reuse study (--increments N).
+
+struct IncrementRecord {
+  double wall = 0, remesh = 0, contact = 0, assemble = 0, solve = 0, transfer = 0;
+  int iterations = 0;
+  bool remeshed = false;
+  bool pattern_rebuilt = true;   // ordered connectivity or numbering changed: pattern rebuilt
+  bool analysis_redone = true;   // compressed structure changed: symbolic analysis redone
+  std::size_t changed = 0;       // triangles not in the previous increment's mesh (as sets)
+  double other() const { return wall - remesh - contact - assemble - solve - transfer; }
+};
+
+struct ReuseResult {
+  int every = 0;
+  std::size_t particles = 0, triangles = 0;
+  int32_t dofs = 0;
+  std::string backend, load_before, load_after;
+  std::vector<IncrementRecord> incs;
+  // Bench-side references on the final mesh (min of reps): what a reuse skips.
+  double ref_pattern = 0;   // SparsePattern::build + make_matrix + diagonal search
+  double ref_analyze = 0;   // CHOLMOD analyzePattern (fill-reducing ordering + symbolic)
+  double ref_solver_new = 0, ref_solver_reused = 0;  // LinearSolver call, new / reused analysis
+};
+
+ReuseResult run_reuse(int L, int every, int increments, int reps, bool references) {
+  using namespace pfem;
+  ReuseResult r;
+  r.every = every;
+  r.load_before = load_average();
+  nlohmann::json j = block_case(L);
+  j["remeshing"]["every"] = every;
+  const CaseConfig cfg = parse_case(j);  // must outlive sim
+  Simulation sim(cfg, build_model(cfg));
+  const double dt = cfg.time.dt;
+  const std::size_t n = sim.model().particles.size();
+
+  // Triangle set up to order and rotation (CGAL's face order is not stable).
+  auto canonical = [](std::vector<Triangle> t) {
+    for (auto& x : t) std::rotate(x.begin(), std::min_element(x.begin(), x.end()), x.end());
+    std::sort(t.begin(), t.end());
+    return t;
+  };
+  std::vector<Triangle> prev_tris, prev_canon;
+  std::vector<int32_t> prev_eq;
+  SparsePattern prev_pattern;
+  for (int k = 0; k < increments; ++k) {
+    const PhaseTimes before = sim.times();
+    const auto t0 = Clock::now();
+    const StepReport rep = sim.advance(dt);
+    IncrementRecord rec;
+    rec.wall = seconds_since(t0);
+    const PhaseTimes after = sim.times();
+    if (!rep.converged)
+      throw std::runtime_error(fmt::format("increment {} did not converge: {}", k + 1, rep.message));
+    rec.remesh = after.remesh - before.remesh;
+    rec.contact = after.contact - before.contact;
+    rec.assemble = after.assemble - before.assemble;
+    rec.solve = after.solve - before.solve;
+    rec.transfer = after.transfer - before.transfer;
+    rec.iterations = rep.iterations;
+    rec.remeshed = rep.remeshed;
+    r.backend = rep.backend;
+    // The engine's criteria (Simulation::advance): the triangles the increment used are
+    // sim.triangles() (a remesh only happens at the start of advance); no contact here, so the
+    // connectivity is the triangles alone. Checked outside the timed call.
+    const std::vector<Triangle>& tris = sim.triangles();
+    const DofMap dofs = number_dofs(sim);
+    std::vector<Triangle> canon = canonical(tris);
+    if (k > 0) {
+      std::vector<Triangle> diff;
+      std::set_difference(canon.begin(), canon.end(), prev_canon.begin(), prev_canon.end(),
+                          std::back_inserter(diff));
+      rec.changed = diff.size();
+      rec.pattern_rebuilt = !(tris == prev_tris && dofs.eq == prev_eq);
+      if (rec.pattern_rebuilt) {
+        SparsePattern fresh;
+        fresh.build(dofs, n, tris);
+        rec.analysis_redone = !fresh.same_structure(prev_pattern);
+        prev_pattern = std::move(fresh);
+      } else {
+        rec.analysis_redone = false;
+      }
+    } else {
+      prev_pattern.build(dofs, n, tris);
+    }
+    prev_tris = tris;
+    prev_canon = std::move(canon);
+    prev_eq = dofs.eq;
+    r.incs.push_back(rec);
+  }
+  r.particles = n;
+  r.triangles = sim.triangles().size();
+  r.dofs = number_dofs(sim).n_free;
+
+  if (references) {
+    const DofMap dofs = number_dofs(sim);
+    SparsePattern pattern;
+    SparseMatrix K;
+    r.ref_pattern = min_time(reps, [&] {
+      pattern = SparsePattern();
+      pattern.build(dofs, n, sim.triangles());
+      K = pattern.make_matrix();
+      std::vector<int32_t> diagonal(dofs.n_free, -1);
+      for (int32_t col = 0; col < dofs.n_free; ++col)
+        for (SparseMatrix::InnerIterator it(K, col); it; ++it)
+          if (it.row() == col) diagonal[col] = static_cast<int32_t>(&it.value() - K.valuePtr());
+    });
+    Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt;  // as LinearSolver
+    llt.cholmod().print = 0;
+    r.ref_analyze = min_time(reps, [&] { llt.analyzePattern(K); });
+    // The engine's LinearSolver on an SPD matrix of this structure (graph Laplacian + I: the
+    // supernodal cost depends on the structure only): a call that analyses (fresh object, as
+    // after a structure change) against one that reuses the analysis and the factor's memory.
+    for (int32_t col = 0; col < dofs.n_free; ++col) {
+      const double deg = static_cast<double>(K.col(col).nonZeros());
+      for (SparseMatrix::InnerIterator it(K, col); it; ++it)
+        it.valueRef() = it.row() == col ? deg + 1.0 : -1.0;
+    }
+    const VectorX b = VectorX::Ones(dofs.n_free);
+    VectorX x;
+    r.ref_solver_new = min_time(reps, [&] {
+      LinearSolver s;
+      s.factorize_and_solve(K, true, b, x, true);
+    });
+    LinearSolver kept;
+    kept.factorize_and_solve(K, true, b, x, true);
+    r.ref_solver_reused = min_time(reps, [&] { kept.factorize_and_solve(K, true, b, x, false); });
+  }
+  r.load_after = load_average();
+  return r;
+}
+
+std::string reuse_tables(const std::vector<ReuseResult>& rs, int increments, int reps) {
+  std::ostringstream o;
+  o << "Times in ms (wall clock). Each case advances " << increments
+    << " increments on one Simulation. Increment 1 builds the stiffness pattern and the solver's\n"
+       "symbolic analysis from scratch (and warms caches and allocator); increments 2.." << increments
+    << " reuse them\nwhen the engine's criteria allow (counts in the last two columns). The "
+       "assemble phase includes the\npattern build, solve the analysis + factorisation + "
+       "back-substitution of every Newton iteration.\n\n";
+  o << "### Phases: increment 1 vs mean (min) of increments 2.." << increments << "\n\n"
+       "| particles | remeshing.every | increments | Newton solves | increment | remesh | assemble | "
+       "solve | transfer | other | pattern rebuilt | analysis redone | load avg (before / after) |\n"
+       "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+  for (const ReuseResult& r : rs) {
+    const IncrementRecord& f = r.incs.front();
+    o << fmt::format("| {} | {} | 1 | {} | {} | {} | {} | {} | {} | {} | yes | yes | {} |\n",
+                     r.particles, r.every, f.iterations, ms(f.wall), ms(f.remesh),
+                     ms(f.assemble), ms(f.solve), ms(f.transfer), ms(f.other()), r.load_before);
+    const std::size_t m = r.incs.size() - 1;
+    if (m == 0) continue;
+    IncrementRecord mean, mn;
+    mn.wall = mn.remesh = mn.assemble = mn.solve = mn.transfer = mn.contact =
+        std::numeric_limits<double>::infinity();
+    double its = 0;
+    int rebuilt = 0, redone = 0, remeshed = 0;
+    for (std::size_t k = 1; k < r.incs.size(); ++k) {
+      const IncrementRecord& x = r.incs[k];
+      mean.wall += x.wall / m;
+      mean.remesh += x.remesh / m;
+      mean.contact += x.contact / m;
+      mean.assemble += x.assemble / m;
+      mean.solve += x.solve / m;
+      mean.transfer += x.transfer / m;
+      mn.wall = std::min(mn.wall, x.wall);
+      mn.remesh = std::min(mn.remesh, x.remesh);
+      mn.assemble = std::min(mn.assemble, x.assemble);
+      mn.solve = std::min(mn.solve, x.solve);
+      mn.transfer = std::min(mn.transfer, x.transfer);
+      its += static_cast<double>(x.iterations) / m;
+      rebuilt += x.pattern_rebuilt;
+      redone += x.analysis_redone;
+      remeshed += x.remeshed;
+    }
+    double min_other = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 1; k < r.incs.size(); ++k) min_other = std::min(min_other, r.incs[k].other());
+    auto pair = [](double a, double b) { return fmt::format("{} ({})", ms(a), ms(b)); };
+    o << fmt::format("| {} | {} | 2..{} mean (min), {} remeshed | {:.2g} | {} | {} | {} | {} | {} | {} | "
+                     "{} / {} | {} / {} | {} |\n",
+                     r.particles, r.every, r.incs.size(), remeshed, its, pair(mean.wall, mn.wall),
+                     pair(mean.remesh, mn.remesh), pair(mean.assemble, mn.assemble),
+                     pair(mean.solve, mn.solve), pair(mean.transfer, mn.transfer),
+                     pair(mean.other(), min_other), rebuilt, m, redone, m, r.load_after);
+  }
+
+  bool refs = false;
+  for (const ReuseResult& r : rs) refs = refs || r.ref_analyze > 0;
+  if (refs) {
+    o << "\n### What a reuse skips (bench-side, final mesh of the every = 0 run, min of " << reps
+      << ")\n\n"
+         "| particles | triangles | DOFs | pattern + scatter map + diagonal search | CHOLMOD analyse | "
+         "LinearSolver call: new analysis / reused |\n"
+         "|---:|---:|---:|---:|---:|---:|\n";
+    for (const ReuseResult& r : rs)
+      if (r.ref_analyze > 0)
+        o << fmt::format("| {} | {} | {} | {} | {} | {} / {} |\n", r.particles, r.triangles,
+                         r.dofs, ms(r.ref_pattern), ms(r.ref_analyze), ms(r.ref_solver_new),
+                         ms(r.ref_solver_reused));
+  }
+
+  o << "\n### Every increment\n\n"
+       "| particles | every | increment # | remeshed | pattern rebuilt | triangles changed | "
+       "analysis redone | Newton solves | increment | remesh | assemble | solve | transfer | "
+       "other |\n"
+       "|---:|---:|---:|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const ReuseResult& r : rs)
+    for (std::size_t k = 0; k < r.incs.size(); ++k) {
+      const IncrementRecord& x = r.incs[k];
+      auto yn = [](bool b) { return b ? "yes" : "no"; };
+      o << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                       r.particles, r.every, k + 1, yn(x.remeshed), yn(x.pattern_rebuilt),
+                       k == 0 ? std::string("-") : std::to_string(x.changed), yn(x.analysis_redone), x.iterations, ms(x.wall), ms(x.remesh),
+                       ms(x.assemble), ms(x.solve), ms(x.transfer), ms(x.other()));
+    }
+  return o.str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -613,7 +843,45 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--orderings,!--no-orderings", orderings,
                "also time CHOLMOD with AMD / METIS / NESDIS forced (default on)");
+  int increments = 1;
+  app.add_option("--increments", increments,
+                 "N >= 2: instead of the one-increment study, advance N increments with "
+                 "remeshing.every = 0 and = 1 and compare increment 1 with the mean of 2..N "
+                 "(pattern and solver-analysis reuse); default 1")
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
+
+  if (increments > 1) {
+    std::vector<ReuseResult> results;
+    for (double N : sizes) {
+      const int L = std::max(2, static_cast<int>(std::lround(std::sqrt(N))) - 1);
+      {
+        // Process warm-up (allocator, page cache of the code, OpenBLAS/OpenMP pools) on a
+        // throwaway Simulation, so that it is not charged to the first case's increment 1.
+        const pfem::CaseConfig cfg = pfem::parse_case(block_case(L));
+        pfem::Simulation warm(cfg, pfem::build_model(cfg));
+        warm.advance(cfg.time.dt);
+      }
+      for (int every : {0, 1}) {
+        std::cerr << fmt::format("N ~ {:.0f}: block {} x {}, every = {}, {} increments (load {})\n",
+                                 N, L, L, every, increments, load_average());
+        results.push_back(run_reuse(L, every, increments, reps, every == 0));
+      }
+    }
+    std::ostringstream text;
+    text << "OpenMP threads: " << omp_get_max_threads() << "\n\n"
+         << reuse_tables(results, increments, reps);
+    std::cout << text.str();
+    if (!out.empty()) {
+      std::ofstream f(out);
+      if (!f) {
+        std::cerr << "cannot write " << out << "\n";
+        return 1;
+      }
+      f << text.str();
+    }
+    return 0;
+  }
 
   std::vector<Result> results;
   for (double N : sizes) {

@@ -126,10 +126,18 @@ void Simulation::remesh() {
       for (std::size_t k = 0; k < ids.size(); ++k) mesh.nodal_h[k] = P.h[ids[k]];
       extract_boundary(pts, mesh);
     }
+    // Canonical order (each triangle starting at its smallest particle id, orientation kept,
+    // then sorted): CGAL returns an unchanged triangulation in a different order, and a fixed
+    // order lets an unchanged mesh keep its stiffness pattern (docs/performance.md).
     body.triangles.clear();
     for (const Triangle& t : mesh.triangles) {
-      body.triangles.push_back({ids[t[0]], ids[t[1]], ids[t[2]]});
-      triangles_.push_back(body.triangles.back());
+      Triangle g{ids[t[0]], ids[t[1]], ids[t[2]]};
+      std::rotate(g.begin(), std::min_element(g.begin(), g.end()), g.end());
+      body.triangles.push_back(g);
+    }
+    std::sort(body.triangles.begin(), body.triangles.end());
+    for (const Triangle& t : body.triangles) {
+      triangles_.push_back(t);
       triangle_body_.push_back(static_cast<int32_t>(b));
     }
     body.boundary_edges.clear();
