@@ -110,15 +110,6 @@ struct ImpactRun {
   double seconds = 0;
 };
 
-bool advance(Simulation& sim, double dt, int depth, int& cutbacks, std::string& msg) {
-  const StepReport r = sim.advance(dt);
-  if (r.converged) return true;
-  msg = fmt::format("t = {:.6e}: {}", sim.time(), r.message);
-  if (depth >= 6) return false;
-  ++cutbacks;
-  return advance(sim, dt / 2, depth + 1, cutbacks, msg) &&
-         advance(sim, dt / 2, depth + 1, cutbacks, msg);
-}
 
 ImpactRun run_impact(int remesh_every, const std::string& csv_name, double KN = kKN,
                      const std::string& scheme = "newmark") {
@@ -163,7 +154,7 @@ ImpactRun run_impact(int remesh_every, const std::string& csv_name, double KN = 
   // Approach g0 / (2 v) = 3.9e-5 s, contact ~ 2.1e-5 s, then ~ 6e-5 s of separation.
   const int steps = static_cast<int>(std::lround(1.2e-4 / kDt));
   for (int k = 0; k < steps; ++k) {
-    if (!advance(sim, kDt, 0, r.cutbacks, r.message)) {
+    if (!validation::advance_with_cutbacks(sim, kDt, 0, r.cutbacks, r.message)) {
       r.ok = false;
       break;
     }

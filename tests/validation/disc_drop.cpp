@@ -104,15 +104,6 @@ CM centre_of_mass(const Simulation& sim) {
   return c;
 }
 
-bool advance(Simulation& sim, double dt, int depth, int& cutbacks, std::string& msg) {
-  const StepReport r = sim.advance(dt);
-  if (r.converged) return true;
-  msg = fmt::format("t = {:.6e}: {}", sim.time(), r.message);
-  if (depth >= 6) return false;
-  ++cutbacks;
-  return advance(sim, dt / 2, depth + 1, cutbacks, msg) &&
-         advance(sim, dt / 2, depth + 1, cutbacks, msg);
-}
 
 
 struct Sample {
@@ -163,7 +154,7 @@ DropRun run_drop(int remesh_every, const std::string& csv_name) {
   while (true) {
     const bool fine = contact_seen || sim.time() + kDtFall > t_impact - 1e-4;
     const double dt = fine ? kDtImpact : kDtFall;
-    if (!advance(sim, dt, 0, r.cutbacks, r.message)) {
+    if (!validation::advance_with_cutbacks(sim, dt, 0, r.cutbacks, r.message)) {
       r.ok = false;
       break;
     }

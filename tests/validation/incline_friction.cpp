@@ -96,15 +96,6 @@ void centre_of_mass(const Simulation& sim, Vec2& x, Vec2& v, double& m) {
 }
 
 // Advances by dt; a failed increment is retried as two halves (up to 6 levels), like the driver.
-bool advance(Simulation& sim, double dt, int depth, int& cutbacks, std::string& msg) {
-  const StepReport r = sim.advance(dt);
-  if (r.converged) return true;
-  msg = r.message;
-  if (depth >= 6) return false;
-  ++cutbacks;
-  return advance(sim, dt / 2, depth + 1, cutbacks, msg) &&
-         advance(sim, dt / 2, depth + 1, cutbacks, msg);
-}
 
 InclineRun run(double theta, double mu, double end_time, const std::string& csv_name) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -128,7 +119,7 @@ InclineRun run(double theta, double mu, double end_time, const std::string& csv_
   record();
   const int steps = static_cast<int>(std::lround(end_time / kDt));
   for (int k = 0; k < steps; ++k) {
-    if (!advance(sim, kDt, 0, res.cutbacks, res.message)) {
+    if (!validation::advance_with_cutbacks(sim, kDt, 0, res.cutbacks, res.message)) {
       res.ok = false;
       break;
     }

@@ -48,6 +48,19 @@ inline void print_run_summary(const std::string& tag, std::size_t particles, con
       r.completed ? "" : ", FAILED: " + r.message);
 }
 
+// Advances by dt, halving the step (up to 6 levels) when an increment does not converge, like
+// the run driver's cut-back; msg keeps the last failure, cutbacks counts the halvings.
+inline bool advance_with_cutbacks(Simulation& sim, double dt, int depth, int& cutbacks,
+                                  std::string& msg) {
+  const StepReport r = sim.advance(dt);
+  if (r.converged) return true;
+  msg = fmt::format("t = {:.6e}: {}", sim.time(), r.message);
+  if (depth >= 6) return false;
+  ++cutbacks;
+  return advance_with_cutbacks(sim, dt / 2, depth + 1, cutbacks, msg) &&
+         advance_with_cutbacks(sim, dt / 2, depth + 1, cutbacks, msg);
+}
+
 // Records "quantity, measured, reference, tolerance, passed" rows and prints each one, so the
 // test log and results.csv quote every figure the validation report needs.
 class ResultTable {
