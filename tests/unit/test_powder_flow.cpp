@@ -4,6 +4,7 @@
 #include "pfem/material/powder_flow.hpp"
 #include "pfem/material/powder_surfaces.hpp"
 
+#include <Eigen/LU>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -354,24 +355,38 @@ TEST_F(PowderFlowZones, FirstStepAfterRestIsElasticInTheExplicitPart) {
   EXPECT_TRUE(out.S.isApprox(Voigt(iso(-0.01) + C * E), 1e-14));
 }
 
-// A point that stops flowing (strain increments decaying geometrically) sees its extrapolated
-// viscosity grow; the pseudo-elastic shear modulus is bounded by 1e6 mu (theory note, D15).
-TEST_F(PowderFlowZones, ViscousStiffeningIsBounded) {
+// A point that stops flowing: strain increments of the same direction decaying geometrically,
+// then an unloading increment. The explicit part keeps the elastic compliance in series with the
+// extrapolated flow (theory note §4.3, D15), so its pseudo-elastic moduli never exceed the
+// elastic ones however small the extrapolated multiplier becomes, and after unloading the point
+// is back on the elastic branch (zone 0, tangent C).
+TEST_F(PowderFlowZones, DeceleratingFlowIsNeverStifferThanElastic) {
   const pw::ZoneLimits z = pw::zone_limits(m.eta0(), m);
   Voigt E = (Voigt() << 5e-3, -5e-3, 0, 0).finished();
   MaterialPointOutput out = run(0.5 * z.p_bstar, E);
+  ASSERT_EQ(zone_of(out.state), 2);
   StateVec s = out.state;
   s.segment<4>(kStressOffset) = out.S;
-  double max_shear = 0;
-  for (int k = 0; k < 80; ++k) {
+  const double mu = m.shear_modulus(), kappa = m.bulk_modulus();
+  double max_shear = 0, max_bulk = 0;
+  for (int k = 0; k < 40; ++k) {
     E *= 0.5;
     out = step(*mat, s, E, 0.01, 1.0);
     ASSERT_TRUE(out.S.allFinite());
+    ASSERT_EQ(zone_of(out.state), 2) << "continued loading at yield flows (step " << k << ")";
     max_shear = std::max(max_shear, out.tangent(3, 3));
+    max_bulk = std::max(max_bulk, (out.tangent(0, 0) + 2 * out.tangent(0, 1)) / 3);
     s = out.state;
     s.segment<4>(kStressOffset) = out.S;
   }
-  const double bound = 1e6 * m.shear_modulus();
-  EXPECT_LE(max_shear, bound * (1 + 1e-12));
-  EXPECT_GE(max_shear, 0.5 * bound);  // the bound is actually reached in this path
+  EXPECT_LE(max_shear, mu * (1 + 1e-12));
+  EXPECT_LE(max_bulk, kappa * (1 + 1e-12));
+  EXPECT_GT(out.tangent(3, 3), 0.99 * mu);  // the extrapolated flow has died out: elastic
+  // Unloading: the implicit step is elastic; the explicit part of the step after is exactly C.
+  out = step(*mat, s, Voigt(-1e-4 * (Voigt() << 1, -1, 0, 0).finished()), 0.01, 1.0);
+  EXPECT_EQ(zone_of(out.state), 0);
+  s = out.state;
+  s.segment<4>(kStressOffset) = out.S;
+  out = step(*mat, s, Voigt(-1e-5 * (Voigt() << 1, -1, 0, 0).finished()), 0.01, 1.0);
+  EXPECT_TRUE(out.tangent.isApprox(pw::isotropic_tangent(kappa, mu), 1e-12));
 }

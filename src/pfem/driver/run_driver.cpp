@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,6 +22,31 @@ namespace pfem {
 namespace fs = std::filesystem;
 
 namespace {
+
+// A failure message with its numbers replaced by "#", so that rejected increments can be counted
+// by cause ("Newton did not converge in # iterations (residual #)").
+std::string failure_category(const std::string& message) {
+  std::string out;
+  for (std::size_t i = 0; i < message.size();) {
+    const char c = message[i];
+    const bool starts_number = std::isdigit(static_cast<unsigned char>(c)) ||
+                               ((c == '-' || c == '+' || c == '.') && i + 1 < message.size() &&
+                                std::isdigit(static_cast<unsigned char>(message[i + 1])) &&
+                                (i == 0 || !std::isalnum(static_cast<unsigned char>(message[i - 1]))));
+    if (!starts_number) {
+      out += c, ++i;
+      continue;
+    }
+    ++i;
+    while (i < message.size() && (std::isdigit(static_cast<unsigned char>(message[i])) ||
+                                  message[i] == '.' || message[i] == 'e' ||
+                                  ((message[i] == '-' || message[i] == '+') &&
+                                   message[i - 1] == 'e')))
+      ++i;
+    out += '#';
+  }
+  return out;
+}
 
 using Clock = std::chrono::steady_clock;
 
@@ -239,6 +265,8 @@ class RunWriter {
     j["free_particles"] = sim.free_particle_count();
     j["increments"] = r.increments;
     j["cutbacks"] = r.cutbacks;
+    j["cutback_reasons"] = nlohmann::json::object();
+    for (const auto& [reason, count] : r.cutback_reasons) j["cutback_reasons"][reason] = count;
     j["newton_iterations"] = r.newton_iterations;
     j["final_time"] = sim.time();
     j["end_time"] = config_.time.end_time;
@@ -332,7 +360,7 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
                             ? config.time.min_dt
                             : dt_nominal / std::pow(2.0, config.time.max_cutbacks);
   double dt = dt_nominal;
-  int successes_since_cut = 0;
+  int successes_since_cut = 0, consecutive_cuts = 0;
   std::size_t since_output = 0;
   StepReport last;
   std::size_t warnings_shown = 0;
@@ -342,16 +370,20 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
     StepReport r = sim.advance(step);
     if (!r.converged) {
       ++result.cutbacks;
+      ++result.cutback_reasons[failure_category(r.message)];
       dt = step / 2;
       successes_since_cut = 0;
+      ++consecutive_cuts;
       if (dt < min_dt * (1 - 1e-12)) {
-        result.message = fmt::format("increment {} at t = {:.6g} s failed after {} cut-backs: {}",
-                                     sim.increment() + 1, sim.time(), config.time.max_cutbacks,
-                                     r.message);
+        result.message = fmt::format(
+            "increment {} at t = {:.6g} s failed at dt = {:.3g} s after {} consecutive cut-backs "
+            "(min_dt {:.3g} s): {}",
+            sim.increment() + 1, sim.time(), step, consecutive_cuts, min_dt, r.message);
         break;
       }
       continue;
     }
+    consecutive_cuts = 0;
     last = r;
     result.newton_iterations += r.iterations;
     // Grow the step back towards the nominal one after a run of successes.

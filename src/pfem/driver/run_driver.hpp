@@ -5,6 +5,7 @@
 #include "pfem/solver/simulation.hpp"
 
 #include <functional>
+#include <map>
 #include <string>
 
 namespace pfem {
@@ -19,6 +20,9 @@ struct RunResult {
   bool completed = false;
   std::string message;
   std::size_t increments = 0, cutbacks = 0, newton_iterations = 0;
+  // Why increments were rejected: the failure message with its numbers replaced by "#"
+  // (e.g. "Newton did not converge in # iterations") -> count. summary.json "cutback_reasons".
+  std::map<std::string, std::size_t> cutback_reasons;
   double final_time = 0;
   double wall_time = 0;
   double initial_mass = 0, final_mass = 0;

@@ -19,8 +19,6 @@ using powder::ZoneLimits;
 
 namespace slot_ = powder::flow_slot;
 
-// Bound of the IMPL-EX pseudo-elastic shear modulus, as a multiple of the elastic one (D15).
-constexpr double kMaxViscousStiffening = 1e6;
 double& slot(StateVec& s, int k) { return s[kInternalOffset + k]; }
 double slot(const StateVec& s, int k) { return s[kInternalOffset + k]; }
 
@@ -31,8 +29,7 @@ class PowderFlow final : public Material {
     reference_density = m.reference_density;
     young = m.E;
     poisson = m.nu;
-    elastic_ = powder::isotropic_tangent(kappa_, mu_);
-  }
+    }
 
   std::string type() const override { return "powder_flow"; }
   // The IMPL-EX tangent is the isotropic pseudo-elastic C~ (Cuadro A.5): symmetric.
@@ -62,7 +59,6 @@ class PowderFlow final : public Material {
  private:
   PowderParameters m_;
   double kappa_, mu_;
-  Mat4 elastic_;
 };
 
 }  // namespace
@@ -92,32 +88,36 @@ void PowderFlow::update(const MaterialPointInput& in, MaterialPointOutput& out) 
   const Voigt s_n = powder::stress_deviator(tau_n);
 
   // ------------------------------------------------ explicit part (Cuadro A.3 corrected, §4.3)
+  // Extrapolated multiplier increment dl~ = (Dt_{n+1}/Dt_n) Dl_n = Dt_{n+1} * rate_n. The
+  // elastic compliance is kept in series with the extrapolated flow (D15, Maxwell form):
+  //   dev: d_dev = (s - s_n)/(2 mu) + dl~ s           ->  s = (s_n + 2 mu e) / (1 + 2 mu dl~)
+  //   vol: T     = (p - p_n)/kappa  + dl~ c (p - p_r)  ->  p = (p_n + kappa T + kappa c dl~ p_r)
+  //                                                           / (1 + kappa c dl~)
+  // with tr n = c (p - p_r) per zone (§3.2). For kappa c dl~, 2 mu dl~ >> 1 this is Cuadro A.3
+  // (s = e/dl~), in steady flow it equals the implicit stress exactly, and at the onset of flow
+  // (dl~ -> 0) it tends to the elastic response instead of an unbounded viscosity, so the
+  // pseudo-elastic moduli never exceed the elastic ones. dl~ = 0 (last step elastic) is elasticity.
   const double rate_n = slot(sn, slot_::lambda_rate);
   const int zone_n = static_cast<int>(std::lround(slot(sn, slot_::zone)));
-  if (rate_n > 0) {
-    // Extrapolated multiplier increment (Dt_{n+1}/Dt_n) Dl_n, floored so that the pseudo-elastic
-    // shear modulus 1/(2 dl) stays below kMaxViscousStiffening * mu (§4.3, D15): a point held
-    // below yield after flowing decelerates geometrically and would otherwise stiffen without
-    // bound, ruining the conditioning of the global system.
-    const double dl = std::max(rate_n * dt, 1 / (2 * kMaxViscousStiffening * mu_));
+  const double dlx = rate_n > 0 ? rate_n * dt : 0.0;
+  double c = 0, p_r = 0;  // volumetric flow tr n = c (p - p_r); c = 0 in zone 2
+  if (dlx > 0) {
     const ZoneLimits z = powder::zone_limits(eta_bar_n, m_);
-    double K, p0;  // p~ = p0 + K tr(d)
     if (zone_n == 2 || (p_n > z.p_bstar && p_n <= z.p_a)) {
-      K = kappa_, p0 = p_n;                                   // zone 2
+      c = 0, p_r = 0;                                  // zone 2: deviatoric flow
     } else if (p_n > z.p_a) {
-      K = 1 / (3 * dl), p0 = z.p_a;                           // zone 1
+      c = 3, p_r = z.p_a;                              // zone 1: tr n = 3 (p - p_a)
     } else if (p_n >= z.p_b && z.alpha > 0) {
-      K = 1 / (3 * z.alpha * dl), p0 = z.p_bstar;             // zone 3
+      c = 3 * z.alpha, p_r = z.p_bstar;                // zone 3: tr n = 3 alpha (p - p_b*)
     } else {
-      K = 2 / (m_.s2 * m_.s2 * dl), p0 = 0;                   // zone 4
+      c = 0.5 * m_.s2 * m_.s2, p_r = 0;                // zone 4: tr n = (s2^2/2) p
     }
-    const double mu_t = 1 / (2 * dl);
-    out.S = (p0 + K * T) * one + 2 * mu_t * e;
-    out.tangent = powder::isotropic_tangent(K, mu_t);
-  } else {
-    out.S = tau_n + elastic_ * de;
-    out.tangent = elastic_;
   }
+  const double vol_flow = kappa_ * c * dlx, dev_flow = 2 * mu_ * dlx;
+  const double K_t = kappa_ / (1 + vol_flow), mu_t = mu_ / (1 + dev_flow);
+  const double p_x = (p_n + vol_flow * p_r) / (1 + vol_flow) + K_t * T;
+  out.S = p_x * one + Voigt(s_n / (1 + dev_flow)) + 2 * mu_t * e;
+  out.tangent = powder::isotropic_tangent(K_t, mu_t);
 
   // ------------------------------------------------ implicit part (Cuadro A.4 corrected, §4.2)
   const ZoneLimits z = powder::zone_limits(eta_bar, m_);
