@@ -152,8 +152,12 @@ void PowderFlow::update(const MaterialPointInput& in, MaterialPointOutput& out) 
         zone = 3, dl = 1 / x, p = z.p_bstar + T * x / a3;
       }
     } else {  // zone 2: deviatoric flow, elastic pressure (A.46-A.48)
+      // A trial above p_a with T <= 0 (a zone-1 state being compressed, D9) takes p = p_a, the
+      // zone-1 pressure at T -> 0+: continuous with zone 1, and q_y >= gamma b2 > 0, so dl stays
+      // finite (at the apex q_y = 0 would make dl = D/q_y unbounded, a point without stiffness
+      // whose multiplier rate then spreads to its neighbours through the smoothing).
       zone = 2;
-      p = std::clamp(p_tr, z.p_tip, z.p_apex);
+      p = std::clamp(p_tr, z.p_tip, z.p_a);
       const double q = powder::q_yield(p, z, m_);
       if (D > 0) {
         dl = D / std::max(q, 1e-12 * m_.b2);

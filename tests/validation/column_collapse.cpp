@@ -31,9 +31,12 @@
 //  - slope angle: least-squares line through the free-surface profile (top of the powder in
 //    bins of one spacing) where the height is between 10 % and 90 % of the wall height;
 //  - final max particle speed.
+// All of these use the particles of the body's mesh: grains that detach (free particles) are
+// counted and reported separately.
 // Assertions: the plausibility orderings (larger b1 -> shorter normalised run-out and steeper
 // slope at equal aspect; larger aspect -> longer normalised run-out at equal b1), stopping
-// (final max speed < 1 % of sqrt(g H)) and the particle mass (exact).
+// (final max speed < 1 % of sqrt(g H)), the collapse itself (run-out > 2 spacings), time-step
+// independence (dt / 2) and the particle mass (exact).
 // CSV: per case the time history of the max speed and the front position, and the final
 // free-surface profile.
 #include "pfem/model/model.hpp"
@@ -56,9 +59,15 @@ constexpr double kDt = 5e-4;                   // s, as powder_at_rest
 constexpr double kEnd = 0.45;                  // s
 constexpr double kMu = 0.5;                    // floor friction
 constexpr double kDamping = 10.0;              // 1/s, Rayleigh mass damping (header)
-// Contact penalty 1000 x E (powder_at_rest: penetration ~1e-5 mm, good conditioning); the same
-// for the sticking stiffness K_T.
+// Contact penalty 1000 x E (powder_at_rest: penetration ~1e-5 mm, good conditioning).
 constexpr double kKN = 1e3 * kE;
+// Sticking stiffness K_T = 10 E. The elastic slip of a sticking node is mu p h_c / K_T; with the
+// basal pressure p <= rho g H = 6.7e-4 MPa (H = 20) and h_c ~ 1 mm it is below 3.4e-5 mm, five
+// orders below the run-out, so stick is represented. K_T = K_N (1000 E) makes the tangential
+// stiffness jump by 1e4 x the powder's between stick and slip: Newton then loses whole
+// increments to stick/slip cycling at the spreading front (557 rejected increments in the first
+// 0.15 s at b1 = 1.1 against 16 with 10 E).
+constexpr double kKT = 10 * kE;
 constexpr double kFloorLength = 80.0;  // mm: the floor reaches well beyond any run-out
 
 json powder_material(double b1) {
@@ -69,14 +78,14 @@ json powder_material(double b1) {
           {"xi", 0.9}};
 }
 
-json collapse_case(double b1, double h) {
+json collapse_case(double b1, double h, double dt) {
   const double c = 0.02 * kS;  // the floor ends just right of the wall (no crossing outlines)
   return {
       {"title", "powder column collapse"},
       {"analysis", {{"type", "plane_strain"}, {"thickness", 1.0}}},
       {"gravity", {0.0, -kG}},
       {"time",
-       {{"scheme", "bossak"}, {"dt", kDt}, {"end_time", kEnd},
+       {{"scheme", "bossak"}, {"dt", dt}, {"end_time", kEnd},
         {"rayleigh", {{"mass", kDamping}}}}},
       {"materials", {{"powder", powder_material(b1)}}},
       {"bodies",
@@ -91,7 +100,7 @@ json collapse_case(double b1, double h) {
         {{"name", "wall"}, {"closed", false},
          {"outline", {{0.0, -kS}, {0.0, h + 2 * kS}}}, {"spacing", kS}}}},
       {"contact",
-       {{"defaults", {{"normal_penalty", kKN}, {"tangent_penalty", kKN},
+       {{"defaults", {{"normal_penalty", kKN}, {"tangent_penalty", kKT},
                       {"friction", {{"law", "frictionless"}}}}},
         {"pairs",
          {{{"bodies", {"powder", "floor"}}, {"friction", {{"law", "coulomb"}, {"mu", kMu}}}},
@@ -104,6 +113,7 @@ struct Result {
   double runout = 0, wall_height = 0, slope_deg = 0, vmax_end = 0, vmax_peak = 0;
   double mass_end = 0, mass_start = 0, seconds = 0;
   int slope_points = 0;
+  std::size_t detached_max = 0, detached_end = 0;  // free (detached) particles
   bool completed = false;
   std::string message;
 };
@@ -113,6 +123,7 @@ std::vector<double> surface_profile(const Simulation& sim) {
   const Particles& P = sim.model().particles;
   std::vector<double> top;
   for (int32_t i : sim.model().bodies[0].particles) {
+    if (P.is_free[i]) continue;  // detached grains are not part of the deposit
     const int bin = std::max(0, int(std::floor(P.x[i].x() / kS)));
     if (bin >= int(top.size())) top.resize(bin + 1, -1.0);
     top[bin] = std::max(top[bin], P.x[i].y());
@@ -120,11 +131,11 @@ std::vector<double> surface_profile(const Simulation& sim) {
   return top;
 }
 
-Result run_case(double b1, double h) {
+Result run_case(double b1, double h, double dt = kDt) {
   Result res;
   res.b1 = b1, res.h = h;
   const auto t0 = std::chrono::steady_clock::now();
-  const CaseConfig cfg = validation::case_from_json(collapse_case(b1, h));
+  const CaseConfig cfg = validation::case_from_json(collapse_case(b1, h, dt));
   std::vector<std::array<double, 3>> history;  // t, max speed, front x
   std::vector<double> profile;
   std::size_t particles = 0;
@@ -133,8 +144,19 @@ Result run_case(double b1, double h) {
     const auto& ids = sim.model().bodies[0].particles;
     particles = ids.size();
     double vmax = 0, xmax = -1e300, mass = 0;
-    for (int32_t i : ids)
-      vmax = std::max(vmax, P.v[i].norm()), xmax = std::max(xmax, P.x[i].x()), mass += P.mass[i];
+    std::size_t detached = 0;
+    for (int32_t i : ids) {
+      mass += P.mass[i];
+      // Grains that leave the body are free particles in ballistic flight (not meshed, and in
+      // this engine without contact with the tools): reported, but not part of the deposit.
+      if (P.is_free[i]) {
+        ++detached;
+        continue;
+      }
+      vmax = std::max(vmax, P.v[i].norm()), xmax = std::max(xmax, P.x[i].x());
+    }
+    res.detached_max = std::max(res.detached_max, detached);
+    res.detached_end = detached;
     history.push_back({sim.time(), vmax, xmax});
     res.vmax_peak = std::max(res.vmax_peak, vmax);
     res.vmax_end = vmax, res.runout = xmax - kW, res.mass_end = mass;
@@ -164,11 +186,12 @@ Result run_case(double b1, double h) {
     }
   }
 
-  fmt::print("  b1 = {}, H = {}: run-out {:.3f} mm, wall height {:.3f} mm, slope {:.2f} deg ({} pts), "
+  fmt::print("  b1 = {}, H = {}, dt = {}: run-out {:.3f} mm, wall height {:.3f} mm, slope {:.2f} deg ({} pts), "
              "final vmax {:.3g} mm/s (peak {:.3g})\n",
-             b1, h, res.runout, res.wall_height, res.slope_deg, res.slope_points, res.vmax_end,
+             b1, h, dt, res.runout, res.wall_height, res.slope_deg, res.slope_points, res.vmax_end,
              res.vmax_peak);
-  const std::string tag = fmt::format("b1_{}_H_{}", b1, h);
+  const std::string tag =
+      dt == kDt ? fmt::format("b1_{}_H_{}", b1, h) : fmt::format("b1_{}_H_{}_dt_{}", b1, h, dt);
   std::ofstream csv(validation::output_dir() / ("history_" + tag + ".csv"));
   csv << "t,max_speed_mm_s,front_x_mm\n";
   for (const auto& s : history) csv << fmt::format("{:.6g},{:.6e},{:.8g}\n", s[0], s[1], s[2]);
@@ -189,6 +212,9 @@ TEST(Validation, ColumnCollapse) {
   std::map<std::pair<double, double>, Result> res;
   for (double h : heights)
     for (double b1 : b1s) res[{b1, h}] = run_case(b1, h);
+  // Time-step independence of the collapse (the IMPL-EX onset of flow, theory note D15): the
+  // higher-friction, shorter column again at dt / 2.
+  const Result half = run_case(b1s[1], heights[0], 0.5 * kDt);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   table.note("total run time [s]", seconds);
@@ -212,11 +238,30 @@ TEST(Validation, ColumnCollapse) {
     // Particle masses are fixed at t = 0: exact up to the summation round-off.
     EXPECT_TRUE(table.check_rel(tag + ": particle mass, end vs start", r.mass_end, r.mass_start,
                                 1e-12));
+    table.note(tag + ": detached (free) particles, max over the run", double(r.detached_max));
+    table.note(tag + ": detached (free) particles at the end", double(r.detached_end));
     // The column must actually collapse (else the orderings below compare elastic spreading):
-    // the wall height drops below the initial height by more than the elastic settlement
-    // (rho0 g H / (2 M) ~ 0.5 %), here required > 5 %.
-    EXPECT_TRUE(table.check_abs(tag + ": column collapsed (1 - wall height / H > 0.05)",
-                                r.wall_height / r.h < 0.95 ? 1.0 : 0.0, 1.0, 0.0));
+    // the front runs out by more than two particle spacings, against an elastic bulge of
+    // nu rho0 g H W / E ~ 0.1 mm. The wall height is not a criterion: with these friction angles
+    // (phi = asin(b1 / sqrt 2) = 45 and 67 degrees) the failure wedge from the toe meets the top
+    // away from the wall at aspect 1, and the top next to the wall stays in place, as in the
+    // low-aspect granular collapses of Lajeunesse et al. (2005).
+    EXPECT_TRUE(table.check_abs(tag + ": column collapsed (run-out > 2 spacings)",
+                                r.runout > 2 * kS ? 1.0 : 0.0, 1.0, 0.0));
+  }
+  // dt / 2 against dt. The deposit is measured on a particle lattice of spacing kS, so run-out
+  // and wall height are resolved to about one spacing; IMPL-EX is first order in dt, and the
+  // two runs differ in every increment. Tolerance: one spacing for run-out and wall height, 5
+  // degrees for the slope (a one-spacing change of the wall height over the ~H-long slope).
+  // The rigid-plastic explicit stress of Cuadro A.3 failed this qualitatively: at b1 = 1.1 the
+  // column collapsed at dt = 0.5 ms and stood at 0.25 ms.
+  {
+    const Result& full = res[{b1s[1], heights[0]}];
+    ASSERT_TRUE(half.completed) << half.message;
+    EXPECT_TRUE(table.check_abs("dt / 2 vs dt: run-out [mm]", half.runout, full.runout, kS));
+    EXPECT_TRUE(table.check_abs("dt / 2 vs dt: wall height [mm]", half.wall_height,
+                                full.wall_height, kS));
+    EXPECT_TRUE(table.check_abs("dt / 2 vs dt: slope [deg]", half.slope_deg, full.slope_deg, 5.0));
   }
   // Plausibility orderings. Each is a strict inequality between two computed figures: no
   // reference number, the physics fixes the sign (larger friction -> shorter run-out, steeper
