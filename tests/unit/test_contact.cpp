@@ -135,6 +135,45 @@ TEST(InterfaceKernel, TangentsMatchFiniteDifferences) {
   expect_tangent_matches_fd(el, pair_with("norton_hoff"), back, 0.0, "norton-hoff -");
 }
 
+// The regime of the wall-friction cylinder (validation.cylinder_compaction): alpha = 0, a small
+// v_r and a long step, so that the smoothed sign is steep (slope 1/v_r at v = 0) and a stuck
+// node sits on it. The tangent must match there too: on the sticking branch (|v| < v_r), at the
+// bend (|v| ~ v_r) and sliding (|v| >> v_r), both signs. FD step 1e-8 mm against a slip scale
+// v_r dt = 4.8e-4 mm.
+TEST(InterfaceKernel, NortonHoffTangentMatchesFdOnTheStickingBranch) {
+  const Vec2 q1(0.0, 0.0), q2(1.2, 0.1), p(0.5, -0.02);
+  const InterfaceElement el = make_element(p, q1, q2);
+  ContactPairConfig pair = pair_with("norton_hoff");
+  pair.friction.exponent = 0.0;
+  pair.friction.velocity_regularisation = 1e-3;
+  pair.friction.density_sensitivity = 0.0;
+  const double dt = 0.48, vr = pair.friction.velocity_regularisation;
+  for (double v : {0.0, 0.3 * vr, vr, 3 * vr, 100 * vr, -0.3 * vr, -3 * vr}) {
+    // p pressed 0.01 mm into the base and slid along T by v dt.
+    Vec6 du = Vec6::Zero();
+    du.segment<2>(0) = -(el.gap0 + 0.01) * el.normal + v * dt * el.tangent;
+    const InterfaceResponse r = interface_response(el, pair, du, dt, 0.0, 0.6);
+    ASSERT_TRUE(r.active);
+    EXPECT_NEAR(r.slip / dt, v, 1e-12);
+    Mat6 fd;
+    const double h = 1e-8;
+    for (int k = 0; k < 6; ++k) {
+      Vec6 up = du, um = du;
+      up[k] += h;
+      um[k] -= h;
+      fd.col(k) = (interface_response(el, pair, up, dt, 0.0, 0.6).force -
+                   interface_response(el, pair, um, dt, 0.0, 0.6).force) /
+                  (2 * h);
+    }
+    EXPECT_LT((r.tangent - fd).norm(), 1e-6 * r.tangent.norm()) << "v / v_r = " << v / vr;
+    // P_T = nu(|v|) v / sqrt(v^2 + v_r^2) P_N, opposing the sliding.
+    const double nu = norton_hoff_mu(pair.friction, std::abs(v), 0.6, nullptr);
+    EXPECT_NEAR(r.sigma_t, nu * v / std::sqrt(v * v + vr * vr) * -r.sigma_n,
+                1e-12 * std::abs(r.sigma_n))
+        << "v / v_r = " << v / vr;
+  }
+}
+
 TEST(InterfaceKernel, NortonHoffCoefficientShape) {
   const FrictionConfig f = pair_with("norton_hoff").friction;
   double d0 = 0;

@@ -18,11 +18,25 @@
 //  4. the pressure-density curve (punch pressure vs mean density) is written as CSV and follows
 //     the cap: for uniaxial strain on the cap the axial stress is fixed by s1(eta_bar), reported
 //     next to the s1 law;
-//  5. with Norton-Hoff wall friction the ratio drops (the DISABLED test below: it does not run
-//     through yet).
+//  5. with Norton-Hoff wall friction (second test): the ratio drops below the frictionless one,
+//     the punch force difference is the axial force of the die wall (equilibrium of the powder),
+//     and where the powder slides along the wall the wall traction obeys the friction law.
 // Elasticity: E = 20000 MPa, not Cuadro 4.7's 0.1 MPa, with which the displacement-based cap
 // model never reaches its cap (validation.matpoint_cap); rho_ref = 7.85 g/cm^3 (iron) is an
 // assumption.
+//
+// Numerical set-up shared by both runs (both needed by the wall-friction run, see there):
+//  - die spacing h/3: the die nodes must be at least as dense as the powder's wall nodes. With
+//    wall friction the top layers compact most, and their axial spacing at the wall drops to
+//    ~0.35 h. With a die node spacing of h, the powder's top corner node came to lie between
+//    the lowest die node above it and the punch end; the gap triangle over that die segment then
+//    has the punch end (a tool, no pair) as its apex, so the corner node had no element against
+//    the die, lost its radial support and was squeezed out through the die line (t = 43 s).
+//    A rigid tool has no unknowns, so the finer die costs nothing. In the frictionless run the
+//    finer die also removes the corner's spurious axial die force (865 N at the end with h).
+//  - time.predictor = "previous": each increment starts from the last one's velocities, which
+//    the rate-type wall friction needs (see cylinder_case); in the frictionless run it only
+//    saves Newton iterations (~230 for the 100 increments instead of ~590).
 #include "pfem/model/model.hpp"
 #include "validation_support.hpp"
 
@@ -41,23 +55,49 @@ const double kH0 = kTravel / (1 - kRho0 / kRhoEnd);
 const double kR = kH0;
 constexpr double kDuration = 48.0;  // s
 constexpr int kIncrements = 100;
+const double kSpacing = kR / 16;  // 16 particles across the radius
+const double kDieSpacing = kSpacing / 3;
+
+// Wall friction: Norton-Hoff with alpha = 0, i.e. a Coulomb-like law whose coefficient falls from
+// 0.2 at rest towards 0.1 over a sliding speed of 1 mm/s (docs/case-file.md, friction). The
+// punch speed is V = 9.08 / 48 = 0.19 mm/s, so nu stays within 0.18-0.2. v_r = 1e-3 mm/s = V / 190
+// is the speed below which the law sticks viscously: a stuck wall node creeps at most v_r.
+constexpr double kMuStatic = 0.2, kMuDynamic = 0.1, kV0 = 1.0, kVr = 1e-3;
+
+// The law's P_T / P_N at sliding speed v (docs/case-file.md: nu(v) times the smoothed sign
+// v / sqrt(v^2 + v_r^2) for alpha = 0; no density sensitivity).
+double friction_ratio(double v) {
+  const double nu = kMuStatic + (kMuDynamic - kMuStatic) * (1 - std::exp(-v / kV0));
+  return nu * v / std::sqrt(v * v + kVr * kVr);
+}
 
 // The powder: powder_cap with the SPEC §6.2 parameters (names as docs/case-file.md).
 json powder_material();
 
 json cylinder_case(bool wall_friction) {
-  const double s = kR / 16;  // 16 particles across the radius
+  const double s = kSpacing;
   json pair_defaults = {{"normal_penalty", 1e5}, {"shrink_factor", 0.25}};
   json die_pair = {{"bodies", {"powder", "die"}}};
   if (wall_friction)
-    die_pair["friction"] = {{"law", "norton_hoff"},  {"mu_static", 0.2},
-                            {"mu_dynamic", 0.1},     {"velocity_scale", 1.0},
-                            {"exponent", 0.0},       {"velocity_regularisation", 1e-3}};
+    die_pair["friction"] = {{"law", "norton_hoff"},  {"mu_static", kMuStatic},
+                            {"mu_dynamic", kMuDynamic}, {"velocity_scale", kV0},
+                            {"exponent", 0.0},       {"velocity_regularisation", kVr}};
   const double gap = 0.0;
   return {
       {"title", wall_friction ? "cylinder compaction, wall friction" : "cylinder compaction"},
       {"analysis", {{"type", "axisymmetric"}}},
-      {"time", {{"scheme", "quasi_static"}, {"dt", kDuration / kIncrements}, {"end_time", kDuration}}},
+      // Predictor "previous": the Norton-Hoff stress depends on the sliding speed of the
+      // increment, so the zero predictor (no motion) starts every increment with no wall
+      // friction at all. Newton then has to rebuild 15-20 % of the punch force from the stiff
+      // sticking branch of the smoothed sign, whose Newton iteration diverges for |v| >> v_r;
+      // cut-backs do not help, since the lost friction does not shrink with dt (the run
+      // stalled at t = 1.04 s with the zero predictor). Starting from the previous increment's
+      // velocities keeps the wall friction of t_n. The frictionless run uses the same start.
+      {"time",
+       {{"scheme", "quasi_static"},
+        {"dt", kDuration / kIncrements},
+        {"end_time", kDuration},
+        {"predictor", "previous"}}},
       // The cap's corner/vertex tangents are soft and non-symmetric: without the line search the
       // full Newton step overshoots and inverts elements within the first increments.
       {"newton", {{"line_search", true}}},
@@ -83,7 +123,7 @@ json cylinder_case(bool wall_friction) {
         {{"name", "die"},
          {"closed", false},
          {"outline", {{kR, kH0 + 2 * s}, {kR, -s}}},
-         {"spacing", s}}}},
+         {"spacing", kDieSpacing}}}},
       {"contact",
        {{"defaults", pair_defaults},
         {"pairs",
@@ -97,8 +137,60 @@ json cylinder_case(bool wall_friction) {
       {"output", {{"vtu", false}, {"progress", false}}}};
 }
 
+// The powder's particles on the die wall, away from the punch corners (a corner node also
+// carries a punch's traction): the measured wall state of one stage.
+struct WallState {
+  int nodes = 0, stuck = 0, sliding = 0;  // |v| < v_r; |v| > 10 v_r
+  // Over the sliding nodes: the largest relative distance of |t_T| / t_N from the law's
+  // P_T / P_N at the node's own speed, and from the interval of P_T / P_N over the speeds of
+  // the node and its two wall neighbours (see the test).
+  double worst_law = 0, worst_law_bracket = 0;
+  int against_sliding = 0;   // sliding nodes whose friction opposes the sliding
+  double k = 0;              // lateral pressure coefficient sum sigma_rr / sum sigma_zz
+  double mean_speed = 0;     // mean |v| along the wall
+};
+
+WallState wall_state(const Simulation& sim, double height) {
+  WallState w;
+  const Particles& P = sim.model().particles;
+  std::vector<int32_t> wall;  // the powder's wall nodes, corners included, bottom to top
+  for (int32_t i : sim.model().bodies[0].particles)
+    if (P.on_boundary[i] && P.x[i].x() > kR - 0.25 * kSpacing) wall.push_back(i);
+  std::sort(wall.begin(), wall.end(), [&](int32_t a, int32_t b) { return P.x[a].y() < P.x[b].y(); });
+  double srr = 0, szz = 0, speed = 0;
+  for (std::size_t k = 1; k + 1 < wall.size(); ++k) {
+    const int32_t i = wall[k];
+    if (P.x[i].y() < 0.5 * P.h[i] || P.x[i].y() > height - 0.5 * P.h[i]) continue;
+    ++w.nodes;
+    const double v = std::abs(P.v[i].y());  // the die is fixed: v is the sliding speed
+    speed += v;
+    srr += P.state[i][kStressOffset + 0];
+    szz += P.state[i][kStressOffset + 1];
+    const Vec2 t = P.contact_traction[i];  // on the powder: normal -x, tangential y
+    if (v < kVr) ++w.stuck;
+    if (v > 10 * kVr && t.x() < 0) {
+      ++w.sliding;
+      const double ratio = std::abs(t.y()) / -t.x();
+      w.worst_law = std::max(w.worst_law, std::abs(ratio / friction_ratio(v) - 1));
+      double lo = 1e300, hi = 0;
+      for (std::size_t j = k - 1; j <= k + 1; ++j) {
+        const double f = friction_ratio(std::abs(P.v[wall[j]].y()));
+        lo = std::min(lo, f), hi = std::max(hi, f);
+      }
+      w.worst_law_bracket = std::max({w.worst_law_bracket, ratio / hi - 1, 1 - ratio / lo});
+      if (t.y() * P.v[i].y() < 0) ++w.against_sliding;
+    }
+  }
+  w.k = szz != 0 ? srr / szz : 0;
+  w.mean_speed = w.nodes ? speed / w.nodes : 0;
+  return w;
+}
+
 struct Stage {
-  double t, travel, mean_density, mass_balance_density, std_density, f_upper, f_lower;
+  double t, travel, mass, mean_density, mass_balance_density, std_density, f_upper, f_lower;
+  double f_wall = 0, f_wall_normal = 0;  // axial and radial force of the die on the powder
+  double density_top = 0, density_bottom = 0;  // mean particle density, top / bottom quarter
+  WallState wall;
 };
 
 struct CompactionRun {
@@ -106,57 +198,129 @@ struct CompactionRun {
   bool completed = false;
   std::string message;
   double mass0 = 0, mass_end = 0, seconds = 0;
+  std::size_t cutbacks = 0, increments = 0;
 };
 
+Stage sample(const Simulation& sim) {
+  const Particles& P = sim.model().particles;
+  const auto& ids = sim.model().bodies[0].particles;
+  const double travel = kTravel * sim.time() / kDuration;
+  const double height = kH0 - travel;
+  double m = 0, sum = 0, sum2 = 0, top = 0, bottom = 0;
+  int n_top = 0, n_bottom = 0;
+  for (int32_t i : ids) {
+    const double rho = P.state[i][kDensityOffset] / units::g_per_cm3;
+    m += P.mass[i], sum += rho, sum2 += rho * rho;
+    if (P.x[i].y() > 0.75 * height) top += rho, ++n_top;
+    if (P.x[i].y() < 0.25 * height) bottom += rho, ++n_bottom;
+  }
+  const double n = double(ids.size()), mean = sum / n;
+  const double volume = M_PI * kR * kR * height;
+  Stage s;
+  s.t = sim.time();
+  s.travel = travel;
+  s.mass = m;
+  s.mean_density = mean;  // the particles' own density (rho_0 / prod J of the steps)
+  s.mass_balance_density = m / volume / units::g_per_cm3;  // mass / die volume
+  s.std_density = std::sqrt(std::max(sum2 / n - mean * mean, 0.0)) / mean;
+  s.density_top = n_top ? top / n_top : 0;
+  s.density_bottom = n_bottom ? bottom / n_bottom : 0;
+  // Tool forces exerted BY the tools on the powder: the upper punch pushes down (-y), the
+  // lower punch up (+y). The die's x component is the sum of its radial nodal forces, i.e.
+  // the wall's total normal force (axisymmetric nodal forces are integrals over 2 pi r).
+  s.f_upper = -sim.tool_forces()[0].y();
+  s.f_lower = sim.tool_forces()[1].y();
+  s.f_wall = sim.tool_forces()[2].y();
+  s.f_wall_normal = -sim.tool_forces()[2].x();
+  s.wall = wall_state(sim, height);
+  return s;
+}
+
+// The increments are driven here, on the nominal grid of kIncrements steps, each one halved
+// (recursively, validation::advance_with_cutbacks) only when it fails. The run driver instead
+// grows a cut step back by doubling, which after the cut-backs of the first increment leaves
+// the grid offset and ends the run with a step of dt/32 right after full steps. With the wall
+// friction such a sudden short step is hard for Newton (a step of dt/32 after full steps failed
+// at t = 30 s and took 14 iterations at t = 40 s; 3 iterations without friction).
 CompactionRun run_compaction(bool wall_friction) {
   const auto t0 = std::chrono::steady_clock::now();
   const CaseConfig cfg = validation::case_from_json(cylinder_case(wall_friction));
+  Simulation sim(cfg, build_model(cfg));
   CompactionRun out;
-  std::size_t particles = 0;
-  const RunResult r = validation::run_quiet(cfg, [&](const Simulation& sim, const StepReport&) {
-    particles = sim.model().bodies[0].particles.size();
-    const Particles& P = sim.model().particles;
-    const auto& ids = sim.model().bodies[0].particles;
-    double m = 0, sum = 0, sum2 = 0;
-    for (int32_t i : ids) {
-      const double rho = P.state[i][kDensityOffset] / units::g_per_cm3;
-      m += P.mass[i], sum += rho, sum2 += rho * rho;
+  out.mass0 = sim.energies().mass;
+  int cutbacks = 0;
+  const double dt = kDuration / kIncrements;
+  for (int k = 0; k < kIncrements; ++k) {
+    std::string message;
+    if (!validation::advance_with_cutbacks(sim, dt, 0, cutbacks, message)) {
+      out.message = message;
+      break;
     }
-    const double n = double(ids.size()), mean = sum / n;
-    const double travel = kTravel * sim.time() / kDuration;
-    const double volume = M_PI * kR * kR * (kH0 - travel);
-    Stage s;
-    s.t = sim.time();
-    s.travel = travel;
-    s.mean_density = mean;  // the particles' own density (rho_0 / prod J of the steps)
-    s.mass_balance_density = m / volume / units::g_per_cm3;  // mass / die volume
-    s.std_density = std::sqrt(std::max(sum2 / n - mean * mean, 0.0)) / mean;
-    // Tool forces exerted BY the tools on the powder: the upper punch pushes down (-y), the
-    // lower punch up (+y).
-    s.f_upper = -sim.tool_forces()[0].y();
-    s.f_lower = sim.tool_forces()[1].y();
-    out.stages.push_back(s);
-    out.mass_end = m;
-  });
-  out.completed = r.completed;
-  out.message = r.message;
-  out.mass0 = r.initial_mass;
+    out.stages.push_back(sample(sim));
+  }
+  out.completed = out.stages.size() == std::size_t(kIncrements);
+  out.mass_end = out.stages.empty() ? 0 : out.stages.back().mass;
+  out.cutbacks = std::size_t(cutbacks);
+  out.increments = sim.increment();
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  validation::print_run_summary(wall_friction ? "wall friction" : "frictionless",
-                                particles, r, out.seconds);
+  fmt::print("run {}: {} particles, {} increments ({} cut-backs), {:.1f} s{}\n",
+             wall_friction ? "wall friction" : "frictionless",
+             sim.model().bodies[0].particles.size(), out.increments, out.cutbacks, out.seconds,
+             out.completed ? "" : ", FAILED: " + out.message);
   return out;
+}
+
+// Janssen's slice estimate of the transmitted ratio, F_lower / F_upper = exp(-4 mu k H / D),
+// with mu the law's coefficient at the mean wall sliding speed and k the measured lateral
+// pressure coefficient at the wall (the estimate assumes the whole wall slides).
+double janssen_ratio(const Stage& s) {
+  const double mu = kMuStatic + (kMuDynamic - kMuStatic) * (1 - std::exp(-s.wall.mean_speed / kV0));
+  return std::exp(-4 * mu * s.wall.k * (kH0 - s.travel) / (2 * kR));
 }
 
 void write_curve(const CompactionRun& r, const std::string& file) {
   std::ofstream csv(validation::output_dir() / file);
   csv << "time,travel_mm,mean_density_gcc,mass_balance_density_gcc,density_std_over_mean,"
-         "upper_pressure_mpa,lower_pressure_mpa,lower_over_upper\n";
+         "upper_pressure_mpa,lower_pressure_mpa,lower_over_upper,wall_axial_force_n,"
+         "wall_normal_force_n,density_top_gcc,density_bottom_gcc,wall_k,wall_nodes_stuck,"
+         "wall_nodes_sliding,janssen_ratio\n";
   const double area = M_PI * kR * kR;
   for (const Stage& s : r.stages)
-    csv << fmt::format("{:.6g},{:.6g},{:.8g},{:.8g},{:.6e},{:.8g},{:.8g},{:.6g}\n", s.t, s.travel,
-                       s.mean_density, s.mass_balance_density, s.std_density, s.f_upper / area,
-                       s.f_lower / area,
-                       s.f_upper > 0 ? s.f_lower / s.f_upper : 0.0);
+    csv << fmt::format(
+        "{:.6g},{:.6g},{:.8g},{:.8g},{:.6e},{:.8g},{:.8g},{:.6g},{:.8g},{:.8g},{:.6g},{:.6g},{:.6g},"
+        "{},{},{:.6g}\n",
+        s.t, s.travel, s.mean_density, s.mass_balance_density, s.std_density, s.f_upper / area,
+        s.f_lower / area, s.f_upper > 0 ? s.f_lower / s.f_upper : 0.0, s.f_wall, s.f_wall_normal,
+        s.density_top, s.density_bottom, s.wall.k, s.wall.stuck, s.wall.sliding, janssen_ratio(s));
+}
+
+// Stages where the ratio means something: the upper punch carries load (not the first increments).
+bool loaded(const CompactionRun& run, const Stage& s) {
+  return s.f_upper > 1e-3 * run.stages.back().f_upper;
+}
+
+double min_ratio(const CompactionRun& run) {
+  double m = 1e300;
+  for (const Stage& s : run.stages)
+    if (loaded(run, s)) m = std::min(m, s.f_lower / s.f_upper);
+  return m;
+}
+
+// The mass-balance checks shared by both runs (check 1).
+void check_mass_balance(validation::ResultTable& table, const CompactionRun& r,
+                        const std::string& tag) {
+  EXPECT_TRUE(table.check_rel(tag + "particle mass, end vs start", r.mass_end, r.mass0, 1e-12));
+  // The particles' density (carried by the material state through the steps' J) against the
+  // mass balance m / (pi R^2 H): they differ by the penalty penetration at the tools and by
+  // the smoothing; 0.5 %. And the end value against the SPEC's 7.45 g/cm^3 (travel and H0 are
+  // given to 3-4 digits: 0.5 %).
+  double worst_balance = 0;
+  for (const Stage& s : r.stages)
+    worst_balance = std::max(worst_balance, std::abs(s.mean_density / s.mass_balance_density - 1));
+  EXPECT_TRUE(table.check_abs(tag + "max |mean particle density / (m / V) - 1|", worst_balance,
+                              0.0, 0.005));
+  EXPECT_TRUE(table.check_rel(tag + "final mean particle density [g/cm^3]",
+                              r.stages.back().mean_density, kRhoEnd, 0.005));
 }
 
 }  // namespace
@@ -168,54 +332,123 @@ TEST(Validation, CylinderCompaction) {
   ASSERT_TRUE(r.completed) << r.message;
   ASSERT_FALSE(r.stages.empty());
   write_curve(r, "pressure_density.csv");
-  EXPECT_TRUE(table.check_rel("particle mass, end vs start", r.mass_end, r.mass0, 1e-12));
-  // The particles' density (carried by the material state through the steps' J) against the
-  // mass balance m / (pi R^2 H): they differ by the penalty penetration at the tools and by
-  // the smoothing; 0.5 %. And the end value against the SPEC's 7.45 g/cm^3 (travel and H0 are
-  // given to 3-4 digits: 0.5 %).
-  double worst_balance = 0;
-  for (const Stage& s : r.stages)
-    worst_balance = std::max(worst_balance, std::abs(s.mean_density / s.mass_balance_density - 1));
-  EXPECT_TRUE(table.check_abs("max |mean particle density / (m / V) - 1|", worst_balance, 0.0,
-                              0.005));
-  EXPECT_TRUE(table.check_rel("final mean particle density [g/cm^3]", r.stages.back().mean_density,
-                              kRhoEnd, 0.005));
-  double worst_std = 0, worst_ratio = 1e300;
-  for (const Stage& s : r.stages) {
-    worst_std = std::max(worst_std, s.std_density);
-    // The ratio is meaningless before the punch carries load (first increments).
-    if (s.f_upper > 1e-3 * r.stages.back().f_upper) worst_ratio = std::min(worst_ratio, s.f_lower / s.f_upper);
-  }
+  check_mass_balance(table, r, "");
+  double worst_std = 0;
+  for (const Stage& s : r.stages) worst_std = std::max(worst_std, s.std_density);
   EXPECT_TRUE(table.check_abs("max std / mean of the particle density", worst_std, 0.0, 0.01));
-  EXPECT_GT(worst_ratio, 0.95) << "lower / upper punch force ratio";
-  table.note("min lower / upper punch force ratio", worst_ratio);
+  EXPECT_GT(min_ratio(r), 0.95) << "lower / upper punch force ratio";
+  table.note("min lower / upper punch force ratio", min_ratio(r));
   table.note("final upper punch pressure [MPa]", r.stages.back().f_upper / (M_PI * kR * kR));
-
 }
 
 // Check 5 (issue text: "with Norton-Hoff wall friction the ratio drops (report it)").
-// DISABLED: fails on the current engine. With Norton-Hoff wall friction the global Newton
-// stalls at t = 1.04 s of 48 (residual ~1.9e-3 after 25 iterations, 6 cut-backs), even with the
-// line search: the cap's soft non-symmetric corner tangent together with the viscous friction
-// tangent at the wall. To be fixed with the powder models (issue 4); run with
-// --gtest_also_run_disabled_tests.
-TEST(Validation, DISABLED_CylinderCompactionWallFriction) {
+// What the run shows: at first most of the lower wall sticks (|v| < v_r, 9 of 15 wall nodes
+// at t = 0.48 s) and the top compacts first. The sliding zone then spreads down the wall, and
+// from a mean density of 3.52 g/cm^3 (t ~ 3 s) on the whole wall slides. From then on the ratio
+// follows Janssen's slice estimate exp(-4 mu k H / D) closely (k measured at the wall,
+// 0.62-0.65), rising from 0.80 to 0.90 as the compact gets shorter (H / D from 0.49 to 0.23).
+// While part of the wall sticks, the ratio lies above the estimate, which assumes full
+// sliding. Janssen's figures are reported, not asserted: they come from a one-dimensional
+// slice model.
+// Not covered: with 32 particles across the radius the run stops at t = 47.5 s. A remesh then
+// leaves a wall node next to the punch corner in no triangle. The top wall layer is compacted to
+// an axial spacing of 0.16 mm against 0.52 mm radially. The local h of the alpha shape takes
+// the radial edges (longer than twice the neighbours' spacing) for outliers, so h = 0.16 mm and
+// the node's triangles fail the alpha test. The powder there loses its die contact. With the
+// mesh kept (remeshing.every = 0) the run reaches the end.
+TEST(Validation, CylinderCompactionWallFriction) {
   validation::ResultTable table("results_wall_friction.csv");
   const CompactionRun r = run_compaction(false);
   ASSERT_TRUE(r.completed) << r.message;
   const CompactionRun rf = run_compaction(true);
   table.note("wall friction: run time [s]", rf.seconds);
+  table.note("wall friction: cut-backs", double(rf.cutbacks));
+  table.note("wall friction: increments (with the halved ones)", double(rf.increments));
   ASSERT_TRUE(rf.completed) << rf.message;
+  ASSERT_FALSE(rf.stages.empty());
   write_curve(rf, "pressure_density_wall_friction.csv");
-  auto min_ratio = [](const CompactionRun& run) {
-    double m = 1e300;
-    for (const Stage& s : run.stages)
-      if (s.f_upper > 1e-3 * run.stages.back().f_upper) m = std::min(m, s.f_lower / s.f_upper);
-    return m;
-  };
+  check_mass_balance(table, rf, "wall friction: ");
+
+  // The ratio drops: the wall takes part of the punch force.
   table.note("frictionless: min lower / upper punch force ratio", min_ratio(r));
   table.note("wall friction: min lower / upper punch force ratio", min_ratio(rf));
+  EXPECT_GT(min_ratio(r), 0.95);
   EXPECT_LT(min_ratio(rf), min_ratio(r)) << "wall friction must lower the transmitted force";
+
+  // Equilibrium of the powder (no body force): F_upper - F_lower = axial force of the die. The
+  // tool forces are the converged residuals, so this holds to the Newton tolerance: relative
+  // residual 1e-8 of the nodal force norm, times sqrt(#dofs) ~ 25 for the sum, < 1e-6 F_upper.
+  double worst_equilibrium = 0;
+  for (const Stage& s : rf.stages)
+    if (loaded(rf, s))
+      worst_equilibrium =
+          std::max(worst_equilibrium, std::abs(s.f_upper - s.f_lower - s.f_wall) / s.f_upper);
+  EXPECT_TRUE(table.check_abs("wall friction: max |F_up - F_low - F_wall| / F_up",
+                              worst_equilibrium, 0.0, 1e-6));
+
+  // Where the powder slides (|v| > 10 v_r) the wall traction follows the law,
+  // |t_T| / t_N = nu(|v|) v / sqrt(v^2 + v_r^2), and opposes the sliding. The nodal traction is
+  // the weighted mean over the node's interface elements, whose sliding speeds are those of the
+  // node (apex on a die segment) or interpolated between the node and a wall neighbour (die node
+  // on a powder segment). So |t_T| / t_N must lie in the interval of the law's values over the
+  // speeds of the node and its two neighbours. Margin 0.5 %: the interpolation reaches 10 % past
+  // a segment's ends (projection margin), and an element's normal is tilted from the radial
+  // direction by the differences of penetration between wall nodes, ~1e-3 rad, which mixes
+  // ~1e-3 / mu = 0.5 % of the normal traction into the tangential one. Against the node's own
+  // speed alone the deviation is larger (reported), by the speed gradient along the wall where
+  // the sliding starts.
+  double worst_law = 0, worst_bracket = 0;
+  int sliding = 0, against = 0;
+  for (const Stage& s : rf.stages) {
+    worst_law = std::max(worst_law, s.wall.worst_law);
+    worst_bracket = std::max(worst_bracket, s.wall.worst_law_bracket);
+    sliding += s.wall.sliding, against += s.wall.against_sliding;
+  }
+  table.note("wall friction: sliding wall-node samples", sliding);
+  EXPECT_GT(sliding, 0);
+  EXPECT_EQ(against, sliding) << "friction must oppose the sliding";
+  table.note("wall friction: max |(t_T / t_N) / (P_T / P_N)(v_node) - 1|, sliding", worst_law);
+  EXPECT_TRUE(table.check_abs("wall friction: max distance of t_T / t_N from the law's interval",
+                              worst_bracket, 0.0, 0.005));
+
+  // Reported: sticking. At first the lower wall holds (|v| < v_r); the sliding zone spreads down.
+  const auto most_stuck = std::max_element(
+      rf.stages.begin(), rf.stages.end(),
+      [](const Stage& a, const Stage& b) { return a.wall.stuck < b.wall.stuck; });
+  table.note("wall friction: max stuck wall nodes (|v| < v_r)", most_stuck->wall.stuck);
+  table.note("wall friction: ... of wall nodes", most_stuck->wall.nodes);
+  table.note("wall friction: ... at mean density [g/cm^3]", most_stuck->mean_density);
+  double all_sliding_from = 0;
+  for (const Stage& s : rf.stages)
+    if (s.wall.stuck > 0) all_sliding_from = s.mean_density;
+  table.note("wall friction: last mean density with a stuck wall node [g/cm^3]", all_sliding_from);
+
+  // Reported: the ratio along the curve with the Janssen estimate, the density field.
+  const double area = M_PI * kR * kR;
+  for (double rho : {3.42, 3.6, 4.0, 5.0, 6.0, 7.0}) {
+    const auto it = std::find_if(rf.stages.begin(), rf.stages.end(),
+                                 [&](const Stage& s) { return s.mean_density >= rho; });
+    if (it == rf.stages.end()) continue;
+    const std::string at = fmt::format("wall friction, rho = {:.4g}: ", it->mean_density);
+    table.note(at + "lower / upper force ratio", it->f_lower / it->f_upper);
+    table.note(at + "Janssen exp(-4 mu k H / D)", janssen_ratio(*it));
+    table.note(at + "k = sigma_rr / sigma_zz at the wall", it->wall.k);
+    table.note(at + "stuck wall nodes (|v| < v_r) of", it->wall.stuck);
+    table.note(at + "wall nodes", it->wall.nodes);
+    table.note(at + "upper punch pressure [MPa]", it->f_upper / area);
+  }
+  const Stage& end = rf.stages.back();
+  table.note("wall friction, end: lower / upper force ratio", end.f_lower / end.f_upper);
+  table.note("wall friction, end: Janssen exp(-4 mu k H / D)", janssen_ratio(end));
+  table.note("wall friction, end: upper punch pressure [MPa]", end.f_upper / area);
+  table.note("wall friction, end: density std / mean", end.std_density);
+  table.note("wall friction, end: top-quarter mean density [g/cm^3]", end.density_top);
+  table.note("wall friction, end: bottom-quarter mean density [g/cm^3]", end.density_bottom);
+  double worst_std = 0;
+  for (const Stage& s : rf.stages) worst_std = std::max(worst_std, s.std_density);
+  table.note("wall friction: max density std / mean", worst_std);
+  // Friction holds the lower layers back: the top (punch side) ends denser than the bottom.
+  EXPECT_GT(end.density_top, end.density_bottom);
 }
 
 namespace {
