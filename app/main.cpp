@@ -1,12 +1,17 @@
 // pfem: command-line front end. Exit codes (DESIGN): 0 success, 1 internal error, 2 invalid
 // input (nothing written but the message), 3 numerical failure (last good state kept on disk).
 #include "pfem/analysis/material_point.hpp"
+#include "pfem/analysis/regions.hpp"
+#include "pfem/analysis/report.hpp"
 #include "pfem/driver/run_driver.hpp"
 #include "pfem/io/case.hpp"
 #include "pfem/io/curve_plot.hpp"
+#include "pfem/io/json_reader.hpp"
+#include "pfem/io/sweep.hpp"
 #include "pfem/model/model.hpp"
 #include "pfem/solver/simulation.hpp"
 #include "plot_command.hpp"
+#include "report_command.hpp"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -117,6 +122,65 @@ int run_matpoint(const std::string& case_path, std::string csv, const std::strin
   });
 }
 
+// Parses every case of a sweep and builds its model, so that a bad case stops the sweep before
+// anything runs; each message names the case. Returns the parsed cases in sweep order.
+std::vector<pfem::CaseConfig> validate_sweep_cases(const std::vector<pfem::SweepCase>& cases,
+                                                   const std::string& case_path, bool models) {
+  std::vector<pfem::CaseConfig> configs;
+  for (const pfem::SweepCase& c : cases) {
+    try {
+      configs.push_back(pfem::parse_case(c.case_json, case_path));
+      pfem::parse_report_spec(configs.back().report);
+      if (models) (void)pfem::build_model(configs.back());
+    } catch (const pfem::InputError& e) {
+      throw pfem::InputError("sweep case " + c.describe() + ": " + e.what());
+    }
+  }
+  return configs;
+}
+
+// `pfem check` / `pfem run` of a case file with a `sweep` section (docs/case-file.md, sweep).
+int run_sweep_case(const nlohmann::json& j, const std::string& case_path, std::string out_dir,
+                   bool check_only, int jobs, bool quiet) {
+  const std::vector<pfem::SweepCase> cases = pfem::expand_sweep(j, case_path);
+  const pfem::SweepSpec spec = pfem::parse_sweep(j.at("sweep"));
+  if (check_only) {
+    const auto configs = validate_sweep_cases(cases, case_path, false);
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      fmt::print("--- sweep case {} of {}: {}\n", k + 1, cases.size(), cases[k].describe());
+      for (const auto& w : configs[k].warnings) fmt::print(stderr, "warning: {}: {}\n", cases[k].label, w);
+      pfem::Simulation sim(configs[k], pfem::build_model(configs[k]));
+      print_model_summary(configs[k], sim);
+      if (sim.triangles().empty())
+        throw pfem::InputError("sweep case " + cases[k].describe() +
+                               ": bodies: no triangle could be built (spacing vs. alpha?)");
+    }
+    fmt::print("check     : OK ({} sweep cases)\n", cases.size());
+    return kExitOk;
+  }
+  const auto configs = validate_sweep_cases(cases, case_path, true);
+  for (std::size_t k = 0; k < cases.size(); ++k)
+    for (const auto& w : configs[k].warnings) fmt::print(stderr, "warning: {}: {}\n", cases[k].label, w);
+  if (out_dir.empty())
+    out_dir = (std::filesystem::path("out") /
+               std::filesystem::path(case_path).parent_path().filename())
+                  .string();
+  pfem::SweepRunOptions options;
+  options.out_dir = out_dir;
+  options.jobs = jobs;
+  options.progress = !quiet;
+  options.report = j.contains("report") ? j["report"] : nlohmann::json();
+  options.source_path = case_path;
+  const auto results = pfem::run_sweep(spec, cases, options);
+  std::size_t failed = 0;
+  for (const auto& r : results) failed += r.status != "completed";
+  if (!quiet || failed)
+    fmt::print("sweep {}: {} of {} case(s) completed{} -> {}/sweep.csv\n", spec.name,
+               results.size() - failed, results.size(),
+               failed ? fmt::format(", {} FAILED (their run.log says why)", failed) : "", out_dir);
+  return failed ? kExitNumerical : kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -124,12 +188,16 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::string case_path, out_dir;
   bool no_progress = false, quiet = false;
+  int jobs = 0;
 
   auto* run = app.add_subcommand("run", "run a case file");
   run->add_option("case", case_path, "case file (JSON)")->required();
   run->add_option("--out,-o", out_dir, "output folder (default: out/<case name>)");
   run->add_flag("--no-progress", no_progress, "do not print the progress line");
   run->add_flag("--quiet,-q", quiet, "print only errors");
+  run->add_option("--jobs,-j", jobs,
+                  "sweep cases run at the same time (default: number of cores)")
+      ->check(CLI::PositiveNumber);
 
   auto* check = app.add_subcommand("check", "validate a case file and report the initial model");
   check->add_option("case", case_path, "case file (JSON)")->required();
@@ -145,6 +213,9 @@ int main(int argc, char** argv) {
   pfem::cli::PlotCommandOptions plot_options;
   auto* plot = pfem::cli::add_plot_subcommand(app, plot_options);
 
+  pfem::cli::ReportCommandOptions report_options;
+  auto* report = pfem::cli::add_report_subcommand(app, report_options);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -152,13 +223,20 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitInput;
   }
   if (plot->parsed()) return pfem::cli::run_plot_command(plot_options);  // 0 or 2
+  if (report->parsed()) return pfem::cli::run_report_command(report_options);  // 0, 1 or 2
   if (matpoint->parsed()) return run_matpoint(case_path, matpoint_csv, matpoint_png, quiet);
 
   return with_exit_codes([&] {
-    const pfem::CaseConfig config = pfem::load_case_file(case_path);
+    const nlohmann::json case_json = pfem::json_reader::load_json_file(case_path, "case file");
+    if (pfem::has_sweep(case_json))
+      return run_sweep_case(case_json, case_path, out_dir, check->parsed(), jobs, quiet);
+    const pfem::CaseConfig config = pfem::parse_case(case_json, case_path);
+    pfem::parse_report_spec(config.report);  // a bad `report` section is an input error too
     print_warnings(config);
     if (check->parsed()) {
       pfem::Simulation sim(config, pfem::build_model(config));
+      pfem::RegionMonitor regions(config, sim.model());  // groups that select nothing, etc.
+      (void)regions;
       print_model_summary(config, sim);
       if (sim.triangles().empty())
         throw pfem::InputError("bodies: no triangle could be built (spacing vs. alpha?)");

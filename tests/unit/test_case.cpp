@@ -1061,3 +1061,18 @@ TEST(CaseFile, NewtonLineSearchIsOptInAndTypeChecked) {
   const std::string msg = error_of(j);
   EXPECT_NE(msg.find("newton.line_search"), std::string::npos) << msg;
 }
+
+TEST(CaseFile, BodyFormulationDefaultsToStandardAndIsChecked) {
+  json j = minimal();
+  EXPECT_EQ(parse_case(j).bodies[0].formulation, ElementFormulation::Standard);
+  EXPECT_EQ(parse_case(j).resolved["bodies"][0]["formulation"], "standard");
+  j["bodies"][0]["formulation"] = "fbar";
+  EXPECT_EQ(parse_case(j).bodies[0].formulation, ElementFormulation::Fbar);
+  j["bodies"][0]["formulation"] = "f-bar";
+  std::string msg = error_of(j);
+  EXPECT_NE(msg.find("bodies[0].formulation"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("fbar"), std::string::npos) << msg;
+  j["bodies"][0]["formulation"] = 1;
+  msg = error_of(j);
+  EXPECT_NE(msg.find("bodies[0].formulation"), std::string::npos) << msg;
+}

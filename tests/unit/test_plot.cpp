@@ -3,6 +3,8 @@
 
 #include <cairo.h>
 #include <gtest/gtest.h>
+
+#include "test_support.hpp"
 #ifdef PFEM_HAVE_PLPLOT
 #include <plplot.h>
 #endif
@@ -22,23 +24,9 @@ using namespace pfem;
 
 namespace {
 
-fs::path scratch_dir() {
-  fs::path d = fs::temp_directory_path() / ("pfem_test_plot_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch_dir() { return pfem::test::scratch_dir("plot"); }
 
-// Removes the scratch folder when the test program ends (set PFEM_KEEP_TEST_OUTPUT to keep it).
-struct ScratchCleanup : ::testing::Environment {
-  void TearDown() override {
-    if (!std::getenv("PFEM_KEEP_TEST_OUTPUT")) {
-      std::error_code ec;
-      fs::remove_all(scratch_dir(), ec);
-    }
-  }
-};
-[[maybe_unused]] ::testing::Environment* const kCleanup =
-    ::testing::AddGlobalTestEnvironment(new ScratchCleanup);
+[[maybe_unused]] ::testing::Environment* const kCleanup = pfem::test::remove_scratch_at_exit("plot");
 
 fs::path write_text(const std::string& name, const std::string& text) {
   const fs::path p = scratch_dir() / name;

@@ -1,2 +1,2 @@
 # Sources of the analysis stage.
-target_sources(pfem PRIVATE material_point.cpp)
+target_sources(pfem PRIVATE material_point.cpp report.cpp regions.cpp)

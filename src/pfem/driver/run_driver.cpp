@@ -1,5 +1,6 @@
 #include "pfem/driver/run_driver.hpp"
 
+#include "pfem/analysis/regions.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
 #include "pfem/io/png_snapshot.hpp"
 #include "pfem/io/vtk_writer.hpp"
@@ -16,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 namespace pfem {
 
@@ -88,7 +90,7 @@ void write_text_atomic(const fs::path& path, const std::string& text) {
 class RunWriter {
  public:
   RunWriter(const CaseConfig& config, const RunOptions& options, const Simulation& sim)
-      : config_(config), dir_(options.out_dir) {
+      : config_(config), dir_(options.out_dir), regions_(config, sim.model()) {
     if (dir_.empty()) return;
     fs::create_directories(dir_ / "vtu");
     if (config.output.png) fs::create_directories(dir_ / "png");
@@ -111,7 +113,7 @@ class RunWriter {
     for (const Tool& t : sim.model().tools)
       history_ << fmt::format(",{}_fx,{}_fy", t.name, t.name);
     for (const Probe& p : sim.model().probes) history_ << "," << p.name;
-    history_ << "\n";
+    history_ << regions_.csv_header() << "\n";
     summary_status("running", "", RunResult{}, sim);
   }
 
@@ -131,7 +133,7 @@ class RunWriter {
     for (const Vec2& f : sim.tool_forces()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
     for (const Probe& p : sim.model().probes)
       history_ << fmt::format(",{:.12g}", probe_value(sim, p));
-    history_ << "\n";
+    history_ << regions_.csv_values(sim.model(), sim.triangles(), sim.gauss_state()) << "\n";
     history_.flush();
   }
 
@@ -177,6 +179,7 @@ class RunWriter {
     FieldData free_flag{"free", 1, std::vector<double>(n)};
     for (std::size_t i = 0; i < n; ++i) free_flag.values[i] = P.is_free[i];
     snap.point_fields.push_back(std::move(free_flag));
+    if (regions_.has_groups()) snap.point_fields.push_back({"group", 1, regions_.group_field()});
     // Relative density eta = rho / rho_ref and the internal variables the materials name (e.g.
     // eta_bar and the active zone of the powder models); 0 where a particle's material does not
     // have that variable, and at tool nodes.
@@ -229,11 +232,24 @@ class RunWriter {
     if (config_.output.png) {
       const PngConfig& pc = config_.output.png_options;
       std::vector<double> field;
-      nodal_scalar_field(sim, pc.field, field);
+      if (pc.field == "group")
+        field = regions_.has_groups() ? regions_.group_field()
+                                      : std::vector<double>(P.size(), -1.0);
+      else
+        nodal_scalar_field(sim, pc.field, field);
       PngOptions opt;
       opt.width = pc.width;
       opt.height = pc.height;
       opt.range = pc.range;
+      if (!opt.range) {
+        // Colour range over the bodies' particles only: tool nodes carry no material state
+        // (density 0, ...) and would otherwise stretch the scale.
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (std::size_t i = 0; i < P.size(); ++i)
+          if (!sim.model().is_tool_node(static_cast<int32_t>(i)) && std::isfinite(field[i]))
+            lo = std::min(lo, field[i]), hi = std::max(hi, field[i]);
+        if (lo <= hi) opt.range = std::array<double, 2>{lo, hi > lo ? hi : lo + 1};
+      }
       opt.show_mesh = pc.show_mesh;
       opt.title = fmt::format("{}   t = {:.4g} s   increment {}", config_.title, sim.time(),
                               sim.increment());
@@ -284,6 +300,7 @@ class RunWriter {
                           {"assemble", t.assemble},
                           {"solve", t.solve},       {"transfer", t.transfer},
                           {"output", t.output}};
+    regions_.add_summary(j, sim.model(), sim.triangles(), sim.gauss_state());
     write_text_atomic(dir_ / "summary.json", j.dump(2) + "\n");
   }
 
@@ -293,6 +310,7 @@ class RunWriter {
   std::unique_ptr<PvdCollection> pvd_;
   std::ofstream history_;
   int snapshots_ = 0;
+  RegionMonitor regions_;  // region and group metrics (analysis/regions.hpp)
 };
 
 class Progress {

@@ -1,1 +1,1 @@
-target_sources(pfem PRIVATE triangle_kernel.cpp)
+target_sources(pfem PRIVATE triangle_kernel.cpp fbar.cpp)

@@ -7,6 +7,7 @@
 #include "pfem/io/case.hpp"
 
 #include "pfem/io/json_reader.hpp"
+#include "pfem/io/regions_config.hpp"
 
 #include <algorithm>
 #include <climits>
@@ -400,6 +401,9 @@ void parse_bodies(Node& root, CaseConfig& c, Context& ctx) {
     b.material_index = static_cast<int>(m - material_names.begin());
     parse_geometry(n.need_child("geometry"), b.geometry, ctx, c.warnings);
     b.initial_velocity = n.point_or("initial_velocity", Vec2::Zero());
+    b.formulation = n.choice_or("formulation", "standard", {"standard", "fbar"}) == "fbar"
+                        ? ElementFormulation::Fbar
+                        : ElementFormulation::Standard;
     n.finish();
     ctx.body_names.push_back(b.name);
     c.bodies.push_back(std::move(b));
@@ -762,7 +766,7 @@ void parse_output(Node n, OutputConfig& o, const Context& ctx) {
     static const std::vector<std::string> kPngFields = {
         "ux",       "uy",   "vx",   "vy",       "x",        "y",    "sxx",
         "syy",      "szz",  "sxy",  "von_mises", "pressure", "density", "body",
-        "boundary", "mass", "h",    "contact_pressure"};
+        "boundary", "mass", "h",    "contact_pressure", "group"};
     po.field = p.choice_or("field", po.field, kPngFields);
     po.width = static_cast<int>(p.integer_or("width", po.width, 16, 20000));
     po.height = static_cast<int>(p.integer_or("height", po.height, 16, 20000));
@@ -824,6 +828,13 @@ CaseConfig parse_case(const nlohmann::json& j, const std::string& source_path) {
   parse_loads(root, c, ctx);
   parse_initial_conditions(root, c, ctx);
   parse_output(root.child("output"), c.output, ctx);
+  // Regions, particle groups and layers (io/regions_config.cpp), with the selection rules above.
+  c.regions = parse_regions_config(root, c, [&](Node& parent, const std::string& key) {
+    return parse_selection(parent, key, ctx);
+  });
+  // `report` is read by `pfem report` (analysis/report.cpp); here it is only kept and echoed.
+  // (`sweep` never gets here: io/sweep.cpp expands it into plain cases first.)
+  if (const json* report = root.find("report")) c.report = resolved["report"] = *report;
   root.finish();
   c.resolved = std::move(resolved);
   return c;

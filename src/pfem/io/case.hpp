@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 #include <algorithm>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -78,6 +79,11 @@ struct GeometryConfig {
   std::optional<SpacingField> spacing_field;
 };
 
+// Element formulation of a body (docs/case-file.md, bodies): the standard 1-point linear triangle,
+// or the F-bar triangle with nodal-averaged volume change (fem/fbar.hpp) against volumetric
+// locking under plastic or nearly incompressible flow.
+enum class ElementFormulation { Standard, Fbar };
+
 struct BodyConfig {
   std::string name;
   std::string json_path;                      // "bodies[i]", for messages (geometry: + ".geometry")
@@ -85,6 +91,7 @@ struct BodyConfig {
   int material_index = -1;
   GeometryConfig geometry;
   Vec2 initial_velocity = Vec2::Zero();
+  ElementFormulation formulation = ElementFormulation::Standard;  // "formulation"
 };
 
 struct BoundaryConditionConfig {
@@ -220,6 +227,8 @@ struct OutputConfig {
   bool progress = true;                       // progress line on stderr
 };
 
+struct RegionsConfig;  // `regions`, `groups`, `layers` (io/regions_config.hpp)
+
 struct CaseConfig {
   std::string title;
   std::string source_path;                    // the case file, for relative paths
@@ -237,6 +246,8 @@ struct CaseConfig {
   std::vector<ToolConfig> tools;
   std::vector<ContactPairConfig> contacts;
   OutputConfig output;
+  std::shared_ptr<const RegionsConfig> regions;  // null when the case has none of the sections
+  nlohmann::json report;                      // `report` section, kept raw (analysis/report.hpp)
   nlohmann::json resolved;                    // the whole case with defaults filled in (echoed at start)
   std::vector<std::string> warnings;          // accepted but suspicious settings (printed by the app)
 };

@@ -103,6 +103,7 @@ Model build_model(const CaseConfig& config) {
     Body body;
     body.name = bc.name;
     body.material = bc.material_index;
+    body.formulation = bc.formulation;
     const std::size_t first = P.size();
     P.resize(first + pts.size());
     const Material& mat = *model.materials[body.material];

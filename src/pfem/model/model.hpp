@@ -38,6 +38,7 @@ struct Body {
   std::vector<std::array<int32_t, 2>> boundary_edges;  // body on the left of a->b
   std::vector<std::vector<int32_t>> boundary_loops;
   int n_components = 0;
+  ElementFormulation formulation = ElementFormulation::Standard;  // from bodies[k].formulation
 };
 
 // A Dirichlet constraint on one component of a set of particles.

@@ -3,6 +3,7 @@
 #include <unordered_map>
 
 #include "pfem/contact/interface_kernel.hpp"
+#include "pfem/fem/fbar.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
 
 #include <Eigen/Geometry>
@@ -87,6 +88,17 @@ Simulation::Simulation(const CaseConfig& config, Model model)
         "near ({:.6g}, {:.6g})): contact partners must start apart or touching",
         pair.json_path, pair.a, pair.b, interface_overlaps_.size(), o.at.x(), o.at.y()));
   }
+}
+
+std::vector<uint8_t> Simulation::fbar_elements(bool& any) const {
+  std::vector<uint8_t> fbar(triangles_.size(), 0);
+  any = false;
+  for (std::size_t e = 0; e < triangles_.size(); ++e)
+    if (model_.bodies[triangle_body_[e]].formulation == ElementFormulation::Fbar) {
+      fbar[e] = 1;
+      any = true;
+    }
+  return fbar;
 }
 
 std::size_t Simulation::free_particle_count() const {
@@ -228,10 +240,36 @@ void Simulation::set_initial_acceleration() {
   if (!TimeScheme::from(config_.time).dynamic) return;
   Particles& P = model_.particles;
   std::vector<Vec2> f = external_forces(0.0);
+  // F-bar bodies: their internal force at du = 0 (F = I) over the patch stencils.
+  bool any_fbar = false;
+  const std::vector<uint8_t> fbar_element = fbar_elements(any_fbar);
+  std::vector<TriangleGeometry> geom(triangles_.size());
   for (std::size_t e = 0; e < triangles_.size(); ++e) {
     const Triangle& t = triangles_[e];
-    const TriangleGeometry g = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]},
-                                                 model_.analysis, model_.thickness);
+    geom[e] = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, model_.analysis,
+                                model_.thickness);
+  }
+  FbarPatches patches;
+  std::vector<VolumeChange> volume;
+  const StepDeformation identity;
+  if (any_fbar) {
+    patches.build(triangles_, fbar_element, geom, P.size());
+    volume.resize(triangles_.size());
+    for (std::size_t e = 0; e < triangles_.size(); ++e)
+      if (fbar_element[e])
+        volume[e] = volume_change(geom[e], identity, Vec6::Zero(), model_.analysis);
+  }
+  for (std::size_t e = 0; e < triangles_.size(); ++e) {
+    const Triangle& t = triangles_[e];
+    const TriangleGeometry& g = geom[e];
+    if (any_fbar && fbar_element[e]) {
+      const FbarKinematics kin = fbar_kinematics(patches, e, identity, volume, model_.analysis);
+      const Eigen::VectorXd fe =
+          fbar_internal_force(g, identity, kin, stress_of(gauss_old_[e]), model_.analysis);
+      const int32_t* nodes = patches.stencil(e);
+      for (int a = 0; a < patches.stencil_size(e); ++a) f[nodes[a]] -= fe.segment<2>(2 * a);
+      continue;
+    }
     const Vec6 fe = internal_force(g, small_strain_operator(g, model_.analysis),
                                    stress_of(gauss_old_[e]));
     for (int a = 0; a < 3; ++a) f[t[a]] -= fe.segment<2>(2 * a);
@@ -415,8 +453,29 @@ StepReport Simulation::advance(double dt) {
     }
 
   auto t_asm = Clock::now();
-  std::vector<Triangle> connectivity = triangles_;  // elements, then interface elements
-  for (const InterfaceElement& el : interface_) connectivity.push_back({el.p, el.q1, el.q2});
+  // Reference-configuration geometry of the increment (fixed during Newton).
+  std::vector<TriangleGeometry> geom(ne);
+#pragma omp parallel for schedule(static) if (ne > kParallelMinItems)
+  for (std::size_t e = 0; e < ne; ++e) {
+    const Triangle& t = triangles_[e];
+    geom[e] = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, type, model_.thickness);
+  }
+  // F-bar bodies (fem/fbar.hpp): their elements couple their whole node patch.
+  bool any_fbar = false;
+  const std::vector<uint8_t> fbar_element = fbar_elements(any_fbar);
+  FbarPatches patches;
+  if (any_fbar) patches.build(triangles_, fbar_element, geom, n);
+  ElementStencils connectivity;  // elements, then interface elements
+  connectivity.start.reserve(ne + ni + 1);
+  connectivity.nodes.reserve(3 * (ne + ni));
+  for (std::size_t e = 0; e < ne; ++e) {
+    if (any_fbar && fbar_element[e]) connectivity.add(patches.stencil(e), patches.stencil_size(e));
+    else connectivity.add(triangles_[e].data(), 3);
+  }
+  for (const InterfaceElement& el : interface_) {
+    const int32_t nodes[3] = {el.p, el.q1, el.q2};
+    connectivity.add(nodes, 3);
+  }
   // The pattern (and its scatter maps) is rebuilt only when the connectivity or the equation
   // numbering changed; the solver's symbolic analysis (fill-reducing ordering) only when the
   // compressed structure changed. With a kept mesh, or a remesh that reproduces the same
@@ -439,14 +498,6 @@ StepReport Simulation::advance(double dt) {
   for (int32_t col = 0; col < dofs.n_free; ++col)
     for (SparseMatrix::InnerIterator it(K, col); it; ++it)
       if (it.row() == col) diagonal[col] = static_cast<int32_t>(&it.value() - K.valuePtr());
-
-  // Reference-configuration geometry of the increment (fixed during Newton).
-  std::vector<TriangleGeometry> geom(ne);
-#pragma omp parallel for schedule(static) if (ne > kParallelMinItems)
-  for (std::size_t e = 0; e < ne; ++e) {
-    const Triangle& t = triangles_[e];
-    geom[e] = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, type, model_.thickness);
-  }
 
   // External forces at t_{n+1} on the t_n geometry.
   const std::vector<Vec2> fext = external_forces(t_new);
@@ -493,6 +544,10 @@ StepReport Simulation::advance(double dt) {
   int backtracks = 0;
   double step_fraction = 1;
   std::vector<Vec2> last_correction(n, Vec2::Zero());
+  // F-bar elements: own step and volume change, computed before the element loop because an
+  // element needs those of its whole patch.
+  std::vector<StepDeformation> fbar_step(any_fbar ? ne : 0);
+  std::vector<VolumeChange> fbar_volume(any_fbar ? ne : 0);
   auto backtrack = [&]() {
     step_fraction *= 0.5;
     for (std::size_t i = 0; i < n; ++i) du[i] -= step_fraction * last_correction[i];
@@ -517,23 +572,50 @@ StepReport Simulation::advance(double dt) {
     }
     bool element_failure = false;
     std::string material_failure;
-#pragma omp parallel for schedule(static) if (ne > kParallelMinItems)
+    const bool parallel_elements = ne > kParallelMinItems;  // the loops' OpenMP condition
+    if (any_fbar) {
+#pragma omp parallel for schedule(static) if (parallel_elements)
+      for (std::size_t e = 0; e < ne; ++e) {
+        if (!fbar_element[e]) continue;
+        const Triangle& t = triangles_[e];
+        Vec6 due;
+        for (int a = 0; a < 3; ++a) due.segment<2>(2 * a) = du_eval[t[a]];
+        fbar_step[e] = step_deformation(geom[e], due, type);
+        fbar_volume[e] = volume_change(geom[e], fbar_step[e], due, type);
+      }
+    }
+#pragma omp parallel for schedule(static) if (parallel_elements)
     for (std::size_t e = 0; e < ne; ++e) {
       const Triangle& t = triangles_[e];
       const TriangleGeometry& g = geom[e];
-      Vec6 due;
-      for (int a = 0; a < 3; ++a) due.segment<2>(2 * a) = du_eval[t[a]];
-      const StepDeformation d = step_deformation(g, due, type);
+      const bool fbar = any_fbar && fbar_element[e];
+      StepDeformation d;
+      if (fbar) {
+        d = fbar_step[e];
+      } else {
+        Vec6 due;
+        for (int a = 0; a < 3; ++a) due.segment<2>(2 * a) = du_eval[t[a]];
+        d = step_deformation(g, due, type);
+      }
       if (!(d.J > 0)) {
         element_failure = true;
         continue;
       }
-      const StrainOperator B = strain_operator(g, d, type);
+      FbarKinematics kin;
+      if (fbar) {
+        kin = fbar_kinematics(patches, e, d, fbar_volume, type);
+        if (!(kin.jbar > 0 && std::isfinite(kin.beta))) {
+          element_failure = true;
+          continue;
+        }
+      }
+      // What the material, the push-forward and the density see: F (standard) or Fbar.
+      const StepDeformation& dm = fbar ? kin.d : d;
       MaterialPointInput in;
-      in.E = d.E;
+      in.E = dm.E;
       in.state_n = &gauss_old_[e];
       in.dt = dt;
-      in.J = d.J;
+      in.J = dm.J;
       MaterialPointOutput out;
       const Material& mat = *model_.materials[model_.bodies[triangle_body_[e]].material];
       // A material that cannot return a state throws; an exception must not leave the
@@ -547,6 +629,39 @@ StepReport Simulation::advance(double dt) {
         element_failure = true;
         continue;
       }
+      StateVec s = out.state;
+      s.segment<4>(kStressOffset) = push_forward(out.S, dm);
+      s[kDensityOffset] = gauss_old_[e][kDensityOffset] / dm.J;  // mass conservation
+      gauss_new_[e] = s;
+      if (fbar) {
+        const int ns = patches.stencil_size(e);
+        const int32_t* nodes = patches.stencil(e);
+        Eigen::VectorXd fe;
+        Eigen::MatrixXd Ke;
+        fbar_force_and_tangent(patches, e, g, d, kin, fbar_volume, out.S, out.tangent, type, fe,
+                               Ke);
+        if (linearised) {
+          Eigen::VectorXd dpe(2 * ns);
+          for (int a = 0; a < ns; ++a) dpe.segment<2>(2 * a) = du_prescribed[nodes[a]];
+          fe += Ke * dpe;
+        }
+        if (rayleigh_b > 0 && scheme.dynamic) {
+          Eigen::VectorXd ve(2 * ns);
+          for (int a = 0; a < ns; ++a) ve.segment<2>(2 * a) = v_new[nodes[a]];
+          fe += rayleigh_b * Ke * ve;
+          Ke *= 1.0 + rayleigh_b * c_vel;
+        }
+        // Atomic adds only when the loop runs in parallel (the wide scatter is a third of the
+        // F-bar assembly when serial).
+        scatter_add(K.valuePtr(), pattern.scatter_map(e), Ke, parallel_elements);
+        for (int a = 0; a < ns; ++a)
+          for (int c = 0; c < 2; ++c) {
+#pragma omp atomic
+            fint[nodes[a]][c] += fe[2 * a + c];
+          }
+        continue;
+      }
+      const StrainOperator B = strain_operator(g, d, type);
       Vec6 fe = internal_force(g, B, out.S);
       Mat6 Ke = tangent_stiffness(g, B, out.tangent, out.S, type);
       if (linearised) {
@@ -560,10 +675,6 @@ StepReport Simulation::advance(double dt) {
         fe += rayleigh_b * Ke * ve;
         Ke *= 1.0 + rayleigh_b * c_vel;
       }
-      StateVec s = out.state;
-      s.segment<4>(kStressOffset) = push_forward(out.S, d);
-      s[kDensityOffset] = gauss_old_[e][kDensityOffset] / d.J;  // mass conservation
-      gauss_new_[e] = s;
       scatter_add(K.valuePtr(), pattern.scatter(e), Ke);
       for (int a = 0; a < 3; ++a)
         for (int c = 0; c < 2; ++c) {
@@ -591,8 +702,10 @@ StepReport Simulation::advance(double dt) {
       interface_sigma_t_new_[k] = r.sigma_t;
       interface_sigma_n_[k] = r.sigma_n;
       interface_force_[k] = r.force;
+      // Spacing of the apex; an isolated free particle has none (h = 0): the base length.
+      const double h_p = P.h[el.p] > 0 ? P.h[el.p] : el.hc;
       if (it > 1) pen_change = std::max(pen_change, std::abs(r.eps_n - interface_eps_prev_[k]) *
-                                                        el.hc / std::max(P.h[el.p], 1e-300));
+                                                        el.hc / std::max(h_p, 1e-300));
       interface_eps_prev_[k] = r.eps_n;
       if (r.active) {
         ++cstats.active;
@@ -600,7 +713,7 @@ StepReport Simulation::advance(double dt) {
         const double pen = -el.hc * r.eps_n;
         cstats.max_penetration = std::max(cstats.max_penetration, pen);
         cstats.max_penetration_ratio =
-            std::max(cstats.max_penetration_ratio, pen / std::max(P.h[el.p], 1e-300));
+            std::max(cstats.max_penetration_ratio, pen / std::max(h_p, 1e-300));
       }
       interface_symmetric = interface_symmetric && r.symmetric;
       scatter_add(K.valuePtr(), pattern.scatter(ne + k), r.tangent);

@@ -114,13 +114,15 @@ class Simulation {
   void build_interfaces();
   // Stiffness pattern and linear solver kept across increments (reused while unchanged).
   SparsePattern pattern_;
-  std::vector<Triangle> pattern_connectivity_;
+  ElementStencils pattern_connectivity_;
   std::vector<int32_t> pattern_eq_;
   bool pattern_valid_ = false;
   LinearSolver solver_;
   std::vector<Vec2> last_external_;   // external nodal forces of the last increment (work)
 
   void remesh();
+  // Flags of the elements of F-bar bodies (any: at least one).
+  std::vector<uint8_t> fbar_elements(bool& any) const;
   bool has_self_contact(std::size_t body) const;
   bool would_weld_self_contact(const Body& body, const std::vector<Vec2>& pts,
                                const BodyMesh& mesh) const;

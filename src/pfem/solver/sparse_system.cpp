@@ -9,17 +9,33 @@ namespace pfem {
 
 void SparsePattern::build(const DofMap& dofs, std::size_t n_particles,
                           const std::vector<Triangle>& elements) {
+  ElementStencils stencils;
+  stencils.start.reserve(elements.size() + 1);
+  stencils.nodes.reserve(3 * elements.size());
+  for (const Triangle& t : elements) stencils.add(t.data(), 3);
+  build(dofs, n_particles, stencils);
+}
+
+void SparsePattern::build(const DofMap& dofs, std::size_t n_particles,
+                          const ElementStencils& elements) {
   n_eq_ = dofs.n_free;
+  const std::size_t ne = elements.size();
   // Node adjacency (including the node itself) by counting sort, then sort + unique per node.
-  std::vector<int> start(n_particles + 1, 0);
-  for (const Triangle& t : elements)
-    for (int a = 0; a < 3; ++a) start[t[a] + 1] += 3;
+  std::vector<int64_t> start(n_particles + 1, 0);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const int s = elements.count(e);
+    const int32_t* t = elements.of(e);
+    for (int a = 0; a < s; ++a) start[t[a] + 1] += s;
+  }
   for (std::size_t i = 0; i < n_particles; ++i) start[i + 1] += start[i];
   std::vector<int32_t> adj(start.back());
-  std::vector<int> fill(start.begin(), start.end() - 1);
-  for (const Triangle& t : elements)
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) adj[fill[t[a]]++] = t[b];
+  std::vector<int64_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const int s = elements.count(e);
+    const int32_t* t = elements.of(e);
+    for (int a = 0; a < s; ++a)
+      for (int b = 0; b < s; ++b) adj[fill[t[a]]++] = t[b];
+  }
   std::vector<int> degree(n_particles, 0);
   for (std::size_t i = 0; i < n_particles; ++i) {
     auto first = adj.begin() + start[i], last = adj.begin() + start[i + 1];
@@ -51,21 +67,33 @@ void SparsePattern::build(const DofMap& dofs, std::size_t n_particles,
           if (row >= 0) rows_[pos++] = row;
         }
     }
-  scatter_.resize(elements.size());
-#pragma omp parallel for schedule(static) if (elements.size() > kParallelMinItems)
-  for (std::size_t e = 0; e < elements.size(); ++e) {
-    const Triangle& t = elements[e];
-    for (int b = 0; b < 6; ++b) {
+  // Scatter maps: 3-node elements in scatter_, larger stencils in wide_.
+  scatter_.resize(ne);
+  stencil_.resize(ne);
+  wide_start_.assign(ne, 0);
+  int64_t wide_size = 0;
+  for (std::size_t e = 0; e < ne; ++e) {
+    const int s = elements.count(e);
+    stencil_[e] = s;
+    if (s == 3) continue;
+    wide_start_[e] = wide_size;
+    wide_size += int64_t(4) * s * s;
+  }
+  wide_.assign(wide_size, -1);
+  auto position = [&](int32_t row, int32_t col) {
+    if (col < 0 || row < 0) return int32_t(-1);
+    auto first = rows_.begin() + colptr_[col], last = rows_.begin() + colptr_[col + 1];
+    return static_cast<int32_t>(std::lower_bound(first, last, row) - rows_.begin());
+  };
+#pragma omp parallel for schedule(static) if (ne > kParallelMinItems)
+  for (std::size_t e = 0; e < ne; ++e) {
+    const int s = elements.count(e), n = 2 * s;
+    const int32_t* t = elements.of(e);
+    int32_t* out = s == 3 ? scatter_[e].data() : wide_.data() + wide_start_[e];
+    for (int b = 0; b < n; ++b) {
       const int32_t col = dofs.of(t[b / 2], b % 2);
-      for (int a = 0; a < 6; ++a) {
-        const int32_t row = dofs.of(t[a / 2], a % 2);
-        int32_t pos = -1;
-        if (col >= 0 && row >= 0) {
-          auto first = rows_.begin() + colptr_[col], last = rows_.begin() + colptr_[col + 1];
-          pos = static_cast<int32_t>(std::lower_bound(first, last, row) - rows_.begin());
-        }
-        scatter_[e][6 * b + a] = pos;  // column-major 6x6, matching Eigen's storage of Mat6
-      }
+      for (int a = 0; a < n; ++a)
+        out[n * b + a] = position(dofs.of(t[a / 2], a % 2), col);  // column-major n x n
     }
   }
 }
@@ -82,6 +110,23 @@ SparseMatrix SparsePattern::make_matrix() const {
 void scatter_add(double* values, const std::array<int32_t, 36>& positions, const Mat6& Ke) {
   const double* k = Ke.data();  // column-major
   for (int i = 0; i < 36; ++i) {
+    const int32_t p = positions[i];
+    if (p < 0) continue;
+#pragma omp atomic
+    values[p] += k[i];
+  }
+}
+
+void scatter_add(double* values, const int32_t* positions, const Eigen::MatrixXd& Ke,
+                 bool atomic) {
+  const double* k = Ke.data();  // column-major
+  const Eigen::Index size = Ke.size();
+  if (!atomic) {
+    for (Eigen::Index i = 0; i < size; ++i)
+      if (positions[i] >= 0) values[positions[i]] += k[i];
+    return;
+  }
+  for (Eigen::Index i = 0; i < size; ++i) {
     const int32_t p = positions[i];
     if (p < 0) continue;
 #pragma omp atomic

@@ -22,14 +22,42 @@ struct DofMap {
   int32_t of(int32_t particle, int comp) const { return eq[2 * particle + comp]; }
 };
 
-// Pattern of the stiffness over the free equations, plus for every 3-node element the 36
-// positions of its entries in the value array (-1 where a dof is not free).
+// Nodes coupled by each element, in compressed form: element k couples (and its element
+// matrix is ordered by) nodes[start[k] .. start[k+1]), two dofs per node (x, y). A triangle has
+// 3 nodes; an F-bar element (fem/fbar.hpp) its whole patch.
+struct ElementStencils {
+  std::vector<int32_t> start{0};
+  std::vector<int32_t> nodes;
+  std::size_t size() const { return start.size() - 1; }
+  int count(std::size_t k) const { return start[k + 1] - start[k]; }
+  const int32_t* of(std::size_t k) const { return nodes.data() + start[k]; }
+  void add(const int32_t* first, int n) {
+    nodes.insert(nodes.end(), first, first + n);
+    start.push_back(static_cast<int32_t>(nodes.size()));
+  }
+  void clear() {
+    start.assign(1, 0);
+    nodes.clear();
+  }
+  bool operator==(const ElementStencils& o) const { return start == o.start && nodes == o.nodes; }
+  bool operator!=(const ElementStencils& o) const { return !(*this == o); }
+};
+
+// Pattern of the stiffness over the free equations, plus for every element the positions of its
+// (2s)^2 entries in the value array (-1 where a dof is not free), column-major like Eigen.
 class SparsePattern {
  public:
   void build(const DofMap& dofs, std::size_t n_particles, const std::vector<Triangle>& elements);
+  void build(const DofMap& dofs, std::size_t n_particles, const ElementStencils& elements);
   int32_t n_eq() const { return n_eq_; }
   std::size_t nnz() const { return rows_.size(); }
+  // 3-node elements only: the 36 positions of its 6x6 matrix.
   const std::array<int32_t, 36>& scatter(std::size_t element) const { return scatter_[element]; }
+  // Any element: (2s)^2 positions, s = its stencil size.
+  const int32_t* scatter_map(std::size_t element) const {
+    return stencil_[element] == 3 ? scatter_[element].data() : wide_.data() + wide_start_[element];
+  }
+  int stencil_size(std::size_t element) const { return stencil_[element]; }
   // Zero-valued matrix on this pattern.
   SparseMatrix make_matrix() const;
   // Same compressed structure (then a factorisation's symbolic analysis can be reused).
@@ -40,11 +68,18 @@ class SparsePattern {
  private:
   int32_t n_eq_ = 0;
   std::vector<int> colptr_, rows_;
-  std::vector<std::array<int32_t, 36>> scatter_;
+  std::vector<std::array<int32_t, 36>> scatter_;  // 3-node elements (unused entries otherwise)
+  std::vector<int32_t> stencil_;                  // stencil size of every element
+  std::vector<int64_t> wide_start_;               // larger stencils: offset into wide_
+  std::vector<int32_t> wide_;
 };
 
 // Add a 6x6 element matrix (row/col order u0x u0y u1x u1y u2x u2y) into `values` (thread safe).
 void scatter_add(double* values, const std::array<int32_t, 36>& positions, const Mat6& Ke);
+// Add an n x n element matrix (column-major, n = 2s, stencil dof order); thread safe with
+// atomic = true, plain adds (several times cheaper for wide stencils) from a serial loop.
+void scatter_add(double* values, const int32_t* positions, const Eigen::MatrixXd& Ke,
+                 bool atomic = true);
 
 // Factorise-and-solve with the backend that fits: CHOLMOD (supernodal LL^T, AMD/METIS ordering)
 // for symmetric systems, UMFPACK (LU) otherwise or when CHOLMOD finds the matrix not positive
