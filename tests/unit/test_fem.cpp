@@ -169,6 +169,37 @@ TEST(StateTransfer, ConstantFieldIsReproducedAndZeroIncrementsChangeNothing) {
   for (int i = 0; i < 4; ++i) EXPECT_NEAR((nodal2[i] - before[i]).maxCoeff(), 0.5, 1e-14);
 }
 
+// Codes (e.g. the active zone of a powder model) are copied, never averaged: a Gauss point takes
+// the value most of its nodes hold, a node the value of its largest adjacent element. The other
+// components are averaged as before.
+TEST(StateTransfer, CategoricalComponentsAreCopiedNotAveraged) {
+  const std::vector<Triangle> tris = {{0, 1, 2}, {0, 2, 3}};
+  const std::vector<double> w = {0.3, 0.7};
+  const int k = kInternalOffset + 1;  // a code slot
+  const CategoricalMasks masks = {uint16_t(1u << k), uint16_t(1u << k)};
+  std::vector<StateVec> nodal(4, StateVec::Zero());
+  const double codes[4] = {2, 2, 4, 1};
+  for (int i = 0; i < 4; ++i) nodal[i][k] = codes[i], nodal[i][0] = codes[i];
+  std::vector<StateVec> gauss;
+  interpolate_to_gauss_points(tris, nodal, gauss, masks);
+  EXPECT_EQ(gauss[0][k], 2.0);                    // nodes 2, 2, 4: majority 2
+  EXPECT_EQ(gauss[1][k], 1.0);                    // nodes 2, 4, 1 all differ: the least
+  EXPECT_NEAR(gauss[0][0], 8.0 / 3.0, 1e-15);     // a quantity is still averaged
+  // Without masks the code would be averaged (the old behaviour: 8/3, not a zone).
+  std::vector<StateVec> plain;
+  interpolate_to_gauss_points(tris, nodal, plain);
+  EXPECT_NEAR(plain[0][k], 8.0 / 3.0, 1e-15);
+  // Back to the nodes: element 1 (weight 0.7) dominates the shared nodes 0 and 2.
+  std::vector<StateVec> gauss_new = gauss;
+  gauss_new[0][k] = 3, gauss_new[1][k] = 4;
+  std::vector<StateVec> out = nodal;
+  smooth_to_nodes(tris, w, gauss_new, gauss, SmoothingMode::Incremental, out, masks);
+  EXPECT_EQ(out[0][k], 4.0);
+  EXPECT_EQ(out[1][k], 3.0);  // only in element 0
+  EXPECT_EQ(out[2][k], 4.0);
+  EXPECT_EQ(out[3][k], 4.0);
+}
+
 TEST(SparseSystem, AssemblyMatchesDenseAndSolversAgree) {
   // A 3x3-node patch of 8 triangles, node 0 fully constrained and node 1 constrained in y.
   std::vector<Triangle> tris;

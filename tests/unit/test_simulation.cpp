@@ -146,3 +146,29 @@ TEST(Simulation, FailedStepWithLineSearchChangesNothing) {
   // Two iterations to 1e-14 on a yielding powder cannot all converge: the contract is exercised.
   EXPECT_GT(failures, 0);
 }
+
+// A powder pressed past its full density (relative density > 1) has left the admissible domain
+// of the density laws: the run warns once, naming the body, the count and the largest value.
+TEST(Simulation, PowderDenserThanFullDensityIsWarnedAbout) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["materials"]["m"] = json::parse(R"({"type": "powder_cap", "E": 20000, "nu": 0.3,
+      "density": 7.75, "reference_density": 7.85, "b1": 2.2, "b2": 1e-5,
+      "s1_coefficient": 0.0075, "s1_exponent": 5.2, "s2": 1})");
+  // Uniaxial strain: bottom fixed, sides on rollers, top pressed down 2 % in 2 increments.
+  j["time"]["end_time"] = 0.002;
+  j["boundary_conditions"] = json::parse(R"([
+      {"type": "fixed", "select": {"segment": [1, 0, 5, 0]}},
+      {"type": "fixed", "components": ["x"], "select": {"segment": [1, 0, 1, 3]}},
+      {"type": "fixed", "components": ["x"], "select": {"segment": [5, 0, 5, 3]}},
+      {"type": "displacement", "components": ["y"], "select": {"segment": [1, 3, 5, 3]},
+       "table": [[0, 0], [0.002, -0.06]]}])");
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  ASSERT_TRUE(sim.advance(0.001).converged);
+  EXPECT_TRUE(sim.warnings().empty());  // 1 %: 7.75 / 0.99 = 7.828 < 7.85, still admissible
+  ASSERT_TRUE(sim.advance(0.001).converged);
+  ASSERT_EQ(sim.warnings().size(), 1u);  // 2 %: 7.75 / 0.98 = 7.908 > 7.85
+  const std::string& w = sim.warnings()[0];
+  EXPECT_NE(w.find("body 'b' (powder_cap)"), std::string::npos) << w;
+  EXPECT_NE(w.find("relative density exceeds 1"), std::string::npos) << w;
+}

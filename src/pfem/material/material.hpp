@@ -37,6 +37,9 @@ class Material {
   // Names of the internal variables state[kInternalOffset + k], k = 0.., for output (VTU point
   // data, material-point CSV), e.g. {"eta_bar", "zone"}. Empty: none worth writing.
   virtual std::vector<std::string> internal_names() const { return {}; }
+  // Internal variables that are codes, not quantities (e.g. the active zone): the transfer
+  // between meshes copies them (majority / dominant element) instead of averaging them.
+  virtual std::vector<int> categorical_internals() const { return {}; }
   double reference_density = 0;  // tonne/mm^3: rho_ref (eta = rho / rho_ref; full density of a powder)
   double initial_density = 0;    // tonne/mm^3: the case file's "density" (a powder's bulk density)
   // Elastic moduli used for estimates (critical time step, penalty scaling).

@@ -91,6 +91,7 @@ class PowderCap final : public Material {
   std::vector<std::string> internal_names() const override {
     return {"eta_bar", "eta_p", "dlambda_dp", "dlambda_cap", "zone", "s1", "local_iterations"};
   }
+  std::vector<int> categorical_internals() const override { return {kZone}; }
   void initialise_state(StateVec& state) const override {
     const double eta = state[kDensityOffset] / reference_density;
     state.segment<kNumInternal>(kInternalOffset).setZero();

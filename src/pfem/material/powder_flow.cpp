@@ -39,6 +39,8 @@ class PowderFlow final : public Material {
     return {"eta_bar", "zone", "lambda_rate", "impl_dsxx", "impl_dsyy", "impl_dszz", "impl_dsxy"};
   }
 
+  std::vector<int> categorical_internals() const override { return {slot_::zone}; }
+
   void initialise_state(StateVec& s) const override {
     const double eta = s[kDensityOffset] / m_.reference_density;
     slot(s, slot_::eta_bar) = std::min(eta, 1.0);  // D3: no hardening above full density

@@ -177,6 +177,21 @@ void Simulation::remesh() {
   interface_current_ = false;
 }
 
+CategoricalMasks Simulation::categorical_masks() const {
+  std::vector<uint16_t> per_material(model_.materials.size(), 0);
+  bool any = false;
+  for (std::size_t m = 0; m < model_.materials.size(); ++m)
+    for (int k : model_.materials[m]->categorical_internals()) {
+      per_material[m] |= uint16_t(1u << (kInternalOffset + k));
+      any = true;
+    }
+  if (!any) return {};
+  CategoricalMasks masks(triangles_.size());
+  for (std::size_t e = 0; e < triangles_.size(); ++e)
+    masks[e] = per_material[model_.bodies[triangle_body_[e]].material];
+  return masks;
+}
+
 void Simulation::set_initial_masses() {
   // Constant particle masses from density x lumped nodal volume of the t = 0 mesh (eq. 2.79).
   Particles& P = model_.particles;
@@ -835,6 +850,28 @@ StepReport Simulation::advance(double dt) {
           model_.materials[model_.bodies[triangle_body_[e]].material]->type());
       return report;
     }
+  // A powder denser than its full (reference) density has left the admissible domain: the
+  // density laws are extrapolated there. Warned once per body, with the first occurrence.
+  {
+    std::vector<std::size_t> count(model_.bodies.size(), 0);
+    std::vector<double> worst(model_.bodies.size(), 0.0);
+    for (std::size_t e = 0; e < ne; ++e) {
+      const int32_t b = triangle_body_[e];
+      const double rho_ref = model_.materials[model_.bodies[b].material]->reference_density;
+      if (!(rho_ref > 0)) continue;
+      const double eta = gauss_new_[e][kDensityOffset] / rho_ref;
+      if (eta > 1 + 1e-9) ++count[b], worst[b] = std::max(worst[b], eta);
+    }
+    for (std::size_t b = 0; b < model_.bodies.size(); ++b)
+      if (count[b] > 0)
+        warn_once("full-density:" + model_.bodies[b].name,
+                  fmt::format("body '{}' ({}): the relative density exceeds 1 (denser than "
+                              "reference_density) at {} Gauss point(s), up to {:.4f}; "
+                              "the density-hardening law is used beyond full density there",
+                              model_.bodies[b].name,
+                              model_.materials[model_.bodies[b].material]->type(), count[b],
+                              worst[b]));
+  }
   // Converged: reactions, transfer, then move the particles.
   for (std::size_t k = 0; k < model_.dirichlet.size(); ++k) {
     Vec2 r = Vec2::Zero();

@@ -1,21 +1,31 @@
 #include "pfem/transfer/state_transfer.hpp"
 
+#include <algorithm>
+
 namespace pfem {
 
 void interpolate_to_gauss_points(const std::vector<Triangle>& triangles,
                                  const std::vector<StateVec>& nodal,
-                                 std::vector<StateVec>& gauss) {
+                                 std::vector<StateVec>& gauss,
+                                 const CategoricalMasks& categorical) {
   gauss.resize(triangles.size());
 #pragma omp parallel for schedule(static) if (triangles.size() > kParallelMinItems)
   for (std::size_t e = 0; e < triangles.size(); ++e) {
     const Triangle& t = triangles[e];
     gauss[e] = (nodal[t[0]] + nodal[t[1]] + nodal[t[2]]) / 3.0;
+    if (categorical.empty() || categorical[e] == 0) continue;
+    for (int k = 0; k < StateVec::SizeAtCompileTime; ++k) {
+      if (!(categorical[e] >> k & 1)) continue;
+      const double a = nodal[t[0]][k], b = nodal[t[1]][k], c = nodal[t[2]][k];
+      gauss[e][k] = (a == b || a == c) ? a : (b == c ? b : std::min({a, b, c}));
+    }
   }
 }
 
 void smooth_to_nodes(const std::vector<Triangle>& triangles, const std::vector<double>& weights,
                      const std::vector<StateVec>& gauss_new, const std::vector<StateVec>& gauss_old,
-                     SmoothingMode mode, std::vector<StateVec>& nodal) {
+                     SmoothingMode mode, std::vector<StateVec>& nodal,
+                     const CategoricalMasks& categorical) {
   const std::size_t n = nodal.size();
   std::vector<double> lumped(n, 0.0);
   std::vector<StateVec> projected(n, StateVec::Zero());
@@ -30,6 +40,18 @@ void smooth_to_nodes(const std::vector<Triangle>& triangles, const std::vector<d
       projected[triangles[e][a]] += w * q;
     }
   }
+  // Categorical components: the value of the largest adjacent element (ties: the first).
+  std::vector<double> dominant_w;
+  std::vector<int32_t> dominant_e;
+  if (!categorical.empty()) {
+    dominant_w.assign(n, -1.0);
+    dominant_e.assign(n, -1);
+    for (std::size_t e = 0; e < triangles.size(); ++e)
+      for (int a = 0; a < 3; ++a) {
+        const int32_t i = triangles[e][a];
+        if (weights[e] > dominant_w[i]) dominant_w[i] = weights[e], dominant_e[i] = int32_t(e);
+      }
+  }
   for (std::size_t i = 0; i < n; ++i) {
     if (lumped[i] <= 0) continue;
     const StateVec value = projected[i] / lumped[i];
@@ -37,6 +59,10 @@ void smooth_to_nodes(const std::vector<Triangle>& triangles, const std::vector<d
       nodal[i] += value;
     else
       nodal[i] = value;
+    if (categorical.empty() || dominant_e[i] < 0) continue;
+    const int32_t e = dominant_e[i];
+    for (int k = 0; k < StateVec::SizeAtCompileTime; ++k)
+      if (categorical[e] >> k & 1) nodal[i][k] = gauss_new[e][k];
   }
 }
 
