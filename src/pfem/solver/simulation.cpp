@@ -177,21 +177,6 @@ void Simulation::remesh() {
   interface_current_ = false;
 }
 
-CategoricalMasks Simulation::categorical_masks() const {
-  std::vector<uint16_t> per_material(model_.materials.size(), 0);
-  bool any = false;
-  for (std::size_t m = 0; m < model_.materials.size(); ++m)
-    for (int k : model_.materials[m]->categorical_internals()) {
-      per_material[m] |= uint16_t(1u << (kInternalOffset + k));
-      any = true;
-    }
-  if (!any) return {};
-  CategoricalMasks masks(triangles_.size());
-  for (std::size_t e = 0; e < triangles_.size(); ++e)
-    masks[e] = per_material[model_.bodies[triangle_body_[e]].material];
-  return masks;
-}
-
 void Simulation::set_initial_masses() {
   // Constant particle masses from density x lumped nodal volume of the t = 0 mesh (eq. 2.79).
   Particles& P = model_.particles;

@@ -123,8 +123,6 @@ class Simulation {
   void remesh();
   // Flags of the elements of F-bar bodies (any: at least one).
   std::vector<uint8_t> fbar_elements(bool& any) const;
-  // Per triangle, the StateVec components that are codes (Material::categorical_internals).
-  CategoricalMasks categorical_masks() const;
   bool has_self_contact(std::size_t body) const;
   bool would_weld_self_contact(const Body& body, const std::vector<Vec2>& pts,
                                const BodyMesh& mesh) const;
