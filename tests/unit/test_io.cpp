@@ -356,6 +356,31 @@ TEST(FieldPng, WritesImageWithExpectedColours) {
   fs::remove_all(dir);
 }
 
+// A grain thrown far away must not shrink the picture: the view stays on the mesh, so the
+// pixel above the centre node is still inside the top triangle (as in the test above).
+TEST(FieldPng, DistantFreeParticleDoesNotShrinkTheView) {
+  const fs::path dir = scratch_dir();
+  const std::string path = (dir / "field.png").string();
+  FanMesh m;
+  m.points.emplace_back(1000.0, -1000.0);
+  m.field.push_back(0.0);
+  PngOptions opt;
+  opt.width = 640;
+  opt.height = 480;
+  opt.show_mesh = false;
+  write_field_png(path, m.points, m.triangles, m.field, {5}, opt);
+  cairo_surface_t* img = cairo_image_surface_create_from_png(path.c_str());
+  ASSERT_EQ(cairo_surface_status(img), CAIRO_STATUS_SUCCESS);
+  const int cx = static_cast<int>(0.4 * opt.width);
+  const int cy = opt.height / 2 - static_cast<int>(0.25 * std::min(0.4 * opt.width, 0.5 * opt.height));
+  const Pixel p = pixel_at(img, cx, cy);
+  EXPECT_NEAR(p.r, 253, 3);
+  EXPECT_NEAR(p.g, 231, 3);
+  EXPECT_NEAR(p.b, 37, 3);
+  cairo_surface_destroy(img);
+  fs::remove_all(dir);
+}
+
 TEST(FieldPng, ConstantAndNanFieldsDoNotCrash) {
   const fs::path dir = scratch_dir();
   FanMesh m;

@@ -210,11 +210,22 @@ void write_field_png(const std::string& path, const std::vector<Vec2>& points,
   };
   for (const Triangle& t : triangles)
     for (int32_t v : t) grow(points[v]);
-  for (int32_t v : free_particles) grow(points[v]);
-  if (bx0 > bx1)
-    for (const Vec2& p : points) grow(p);
   for (const auto& line : opt.outlines)
     for (const Vec2& p : line) grow(p);
+  // Free particles widen the view only near the bodies and tools: one grain thrown far away
+  // (or lost through a tool) would otherwise shrink the whole picture to a dot.
+  if (bx0 <= bx1) {
+    const double pad = 0.25 * std::max(bx1 - bx0, by1 - by0);
+    const double x0 = bx0 - pad, x1 = bx1 + pad, y0 = by0 - pad, y1 = by1 + pad;
+    for (int32_t v : free_particles) {
+      const Vec2& p = points[v];
+      if (p.x() >= x0 && p.x() <= x1 && p.y() >= y0 && p.y() <= y1) grow(p);
+    }
+  } else {
+    for (int32_t v : free_particles) grow(points[v]);
+    if (bx0 > bx1)
+      for (const Vec2& p : points) grow(p);
+  }
 
   View view;
   if (bx0 <= bx1) {
