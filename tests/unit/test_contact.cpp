@@ -215,6 +215,7 @@ struct TwoBlocks {
       b.edges.push_back({loop[k], loop[(k + 1) % loop.size()]});
     boundaries.push_back(b);
   }
+  bool body_node_to_segment = true;  // the builder's full capability (off in runs)
   std::vector<InterfaceElement> build(InterfaceStats* st = nullptr) {
     InterfaceInput in;
     in.x = &x;
@@ -222,6 +223,7 @@ struct TwoBlocks {
     in.entity = &entity;
     in.boundaries = boundaries;
     in.pairs = &pairs;
+    in.body_node_to_segment = body_node_to_segment;
     return build_contact_interface(in, st);
   }
 };
@@ -299,26 +301,56 @@ TEST(InterfaceMesh, ConcavePocketSelfContactIsDetected) {
   }
 }
 
-TEST(InterfaceMesh, OverlappingPartnersAreReported) {
-  // The upper block sinks 0.5 h into the lower one, deeper than the f h = 0.1 h shrink offset:
-  // the shrunk boundaries cross, once on each vertical side of the overlap.
+TEST(InterfaceMesh, OverlapsWithPenetratedNodesAreHeldOthersAreReported) {
+  // The upper block (h = 0.75) sinks 0.4 mm into the lower one (h = 1), deeper than the shrink
+  // offsets f h (0.075 + 0.1): the shrunk boundaries cross once on each vertical side of the
+  // overlap. The nodes inside the partner (upper bottom row, lower top node x = 2) are less than
+  // their h deep, get node-to-segment elements, and the crossings are held, not reported.
   TwoBlocks tb;
   tb.add_rectangle(0, 0, 4, 1, 5, 3, 0);
-  tb.add_rectangle(1, 0.5, 3, 1.5, 3, 3, 1);
+  tb.add_rectangle(1.25, 0.6, 2.75, 1.6, 3, 3, 1);
   ContactPairConfig pair;
   pair.a_index = 0, pair.b_index = 1;
   tb.pairs = {pair};
   InterfaceStats st;
-  tb.build(&st);
-  ASSERT_EQ(st.overlaps.size(), 2u);
-  for (const auto& o : st.overlaps) {
+  const auto els = tb.build(&st);
+  EXPECT_TRUE(st.overlaps.empty());
+  ASSERT_EQ(st.held_overlaps.size(), 2u);
+  for (const auto& o : st.held_overlaps) {
     EXPECT_EQ(o.pair, 0);
-    // Each crossing lies on the overlap region's outline: x in [1, 3], y in [0.5, 1].
-    EXPECT_GE(o.at.x(), 1.0 - 1e-9);
-    EXPECT_LE(o.at.x(), 3.0 + 1e-9);
-    EXPECT_GE(o.at.y(), 0.5 - 1e-9);
-    EXPECT_LE(o.at.y(), 1.0 + 1e-9);
+    // Each crossing lies near the overlap region's outline (within the shrink offsets).
+    EXPECT_GE(o.at.x(), 1.25 - 0.2);
+    EXPECT_LE(o.at.x(), 2.75 + 0.2);
+    EXPECT_GE(o.at.y(), 0.6 - 0.2);
+    EXPECT_LE(o.at.y(), 1.0 + 0.2);
   }
+  // The upper block's bottom row is held against the lower block's top face (gap -0.4): every
+  // bottom node is moved by a closed element (as its apex, or as a base node with weight of at
+  // least 1/4), a node-to-segment one where the gap triangulation has none.
+  std::set<int32_t> held_bottom;
+  std::size_t nts = 0;
+  auto bottom = [&](int32_t i) { return tb.entity[i] == 1 && std::abs(tb.x[i].y() - 0.6) < 1e-12; };
+  for (const auto& el : els) {
+    if (!(el.gap0 < 0)) continue;
+    if (bottom(el.p)) held_bottom.insert(el.p);
+    if (bottom(el.q1) && 1 - el.xi >= 0.25) held_bottom.insert(el.q1);
+    if (bottom(el.q2) && el.xi >= 0.25) held_bottom.insert(el.q2);
+    if (el.node_to_segment && bottom(el.p)) {
+      ++nts;
+      EXPECT_NEAR(el.gap0, -0.4, 1e-12);
+      EXPECT_NEAR(el.normal.y(), 1.0, 1e-12);
+    }
+  }
+  EXPECT_EQ(held_bottom.size(), 3u);
+  EXPECT_GE(nts, 1u);
+  // The same overlap with an upper-block spacing of 0.3 mm: its bottom nodes are deeper than
+  // their own h, no element can hold them and the crossings stay reported.
+  TwoBlocks deep = tb;
+  for (std::size_t i = 0; i < deep.h.size(); ++i)
+    if (deep.entity[i] == 1) deep.h[i] = 0.3;
+  InterfaceStats st_deep;
+  deep.build(&st_deep);
+  EXPECT_GE(st_deep.overlaps.size(), 1u);
   // Control: the same blocks just touching do not overlap.
   TwoBlocks touching;
   touching.add_rectangle(0, 0, 4, 1, 5, 3, 0);
@@ -327,9 +359,211 @@ TEST(InterfaceMesh, OverlappingPartnersAreReported) {
   InterfaceStats st2;
   EXPECT_FALSE(touching.build(&st2).empty());
   EXPECT_TRUE(st2.overlaps.empty());
+  EXPECT_TRUE(st2.held_overlaps.empty());
   // Overlapping bodies that are not a declared pair are not reported.
   tb.pairs[0].b_index = 0;  // self-contact of body 0 only
   InterfaceStats st3;
   tb.build(&st3);
   EXPECT_TRUE(st3.overlaps.empty());
+  EXPECT_TRUE(st3.held_overlaps.empty());
+}
+
+namespace {
+
+// An open tool polyline through the given points, nodes about `spacing` apart (material on the
+// left walking from each point to the next).
+void add_polyline(TwoBlocks& tb, const std::vector<Vec2>& pts, double spacing, int ent) {
+  ContactBoundary b;
+  b.entity = ent;
+  std::vector<int32_t> ids;
+  for (std::size_t k = 0; k + 1 < pts.size(); ++k) {
+    const int parts = std::max(1, int(std::round((pts[k + 1] - pts[k]).norm() / spacing)));
+    for (int s = 0; s < parts; ++s) {
+      ids.push_back(int32_t(tb.x.size()));
+      tb.x.push_back(pts[k] + (pts[k + 1] - pts[k]) * (double(s) / parts));
+      tb.h.push_back(spacing);
+      tb.entity.push_back(ent);
+    }
+  }
+  ids.push_back(int32_t(tb.x.size()));
+  tb.x.push_back(pts.back());
+  tb.h.push_back(spacing);
+  tb.entity.push_back(ent);
+  for (std::size_t k = 0; k + 1 < ids.size(); ++k) b.edges.push_back({ids[k], ids[k + 1]});
+  tb.boundaries.push_back(b);
+}
+
+int32_t node_at(const TwoBlocks& tb, const Vec2& x, int ent) {
+  for (std::size_t i = 0; i < tb.x.size(); ++i)
+    if (tb.entity[i] == ent && (tb.x[i] - x).norm() < 1e-9) return int32_t(i);
+  return -1;
+}
+
+ContactPairConfig pair_of_entities(int a, int b, double shrink) {
+  ContactPairConfig c;
+  c.a_index = a, c.b_index = b;
+  c.shrink_factor = shrink;
+  c.normal_penalty = 1e4;
+  return c;
+}
+
+}  // namespace
+
+// A block resting on a rigid floor (material below y = 0, h = 1) with one bottom node 0.1 h
+// inside the floor. With f = 0.04 the shrunk boundaries cross there (0.1 > 2 f h), so the gap
+// triangulation has no element for the node; the second pass gives it a node-to-segment element
+// against the floor segment under it, gap -0.1 h, which pushes it back out with the penalty.
+TEST(InterfaceMesh, NodeInsideARigidFloorGetsANodeToSegmentElement) {
+  for (const double f : {0.04, 0.1}) {
+    TwoBlocks tb;
+    tb.add_rectangle(0, 0, 4, 1, 5, 3, 0);
+    add_polyline(tb, {{5, 0}, {-1, 0}}, 1.0, 1);
+    const int32_t n = node_at(tb, {2, 0}, 0);
+    ASSERT_GE(n, 0);
+    tb.x[n].y() = -0.1;
+    tb.pairs = {pair_of_entities(0, 1, f)};
+    InterfaceStats st;
+    const auto els = tb.build(&st);
+    EXPECT_TRUE(st.overlaps.empty()) << "f = " << f;
+    // The node is the apex of a closed element against the floor, gap -0.1 (exact: the floor
+    // is the line y = 0 and its outward normal is +y).
+    const InterfaceElement* held = nullptr;
+    for (const auto& el : els)
+      if (el.p == n && tb.entity[el.q1] == 1) held = &el;
+    ASSERT_NE(held, nullptr) << "f = " << f;
+    EXPECT_NEAR(held->gap0, -0.1, 1e-12);
+    EXPECT_NEAR(held->normal.y(), 1.0, 1e-12);
+    if (f == 0.04) {
+      // Crossing: the gap triangulation cannot serve the node, the second pass does.
+      EXPECT_EQ(st.held_overlaps.size(), 2u);
+      ASSERT_TRUE(held->node_to_segment);
+      EXPECT_GE(st.penetrated, 1u);
+      // Tributary area h t = 1 (plane strain, t = 1): weight h_c h t.
+      EXPECT_NEAR(held->weight, held->hc * 1.0, 1e-12);
+      // The penalty pushes the node out along +y with sigma_N A = K_N (0.1 / h_c) h t, and the
+      // force vanishes once the node is back on the floor (du_p = +0.1).
+      const ContactPairConfig pc = tb.pairs[0];
+      const InterfaceResponse r0 = interface_response(*held, pc, Vec6::Zero(), 1, 0, 1);
+      ASSERT_TRUE(r0.active);
+      EXPECT_NEAR(-r0.force[1], pc.normal_penalty * 0.1 / held->hc * 1.0, 1e-9);
+      EXPECT_NEAR(r0.force[0], 0.0, 1e-12);
+      Vec6 out = Vec6::Zero();
+      out[1] = 0.1;
+      const InterfaceResponse r1 = interface_response(*held, pc, out, 1, 0, 1);
+      EXPECT_NEAR(r1.force.norm(), 0.0, 1e-9);
+    } else {
+      EXPECT_TRUE(st.held_overlaps.empty());  // no crossing with f = 0.1: f h + f h = 0.2
+    }
+  }
+}
+
+// The corner of a die (floor y = 0 and wall x = 0, material outside the quadrant x, y > 0): a
+// block corner node pushed 0.05 into the die's corner (diagonally) lies in the sector of the die
+// corner vertex that is tool material. It gets an element against both faces, each with gap
+// -0.05, so that it is pushed out diagonally, back into the free quadrant.
+TEST(InterfaceMesh, NodeInAReflexToolCornerIsPushedOutOfBothFaces) {
+  TwoBlocks tb;
+  tb.add_rectangle(0, 0, 3, 2, 4, 3, 0);
+  add_polyline(tb, {{5, 0}, {0, 0}, {0, 4}}, 1.0, 1);
+  const int32_t n = node_at(tb, {0, 0}, 0);
+  ASSERT_GE(n, 0);
+  tb.x[n] = Vec2(-0.05, -0.05);
+  tb.pairs = {pair_of_entities(0, 1, 0.02)};
+  InterfaceStats st;
+  const auto els = tb.build(&st);
+  EXPECT_TRUE(st.overlaps.empty());
+  bool floor = false, wall = false;
+  for (const auto& el : els) {
+    if (el.p != n || tb.entity[el.q1] != 1) continue;
+    EXPECT_NEAR(el.gap0, -0.05, 1e-12);
+    floor |= std::abs(el.normal.y() - 1) < 1e-12;
+    wall |= std::abs(el.normal.x() - 1) < 1e-12;
+  }
+  EXPECT_TRUE(floor);
+  EXPECT_TRUE(wall);
+}
+
+// Particles that are not on their body's boundary but next to a partner: the alpha shape can
+// make a node on a floor interior (a flat triangle along the floor has it inside). Such a node
+// is supported: within h/2 of the floor it gets an open node-to-segment element (so that it
+// cannot sink into the floor during the next increment), and once inside the floor a closed
+// one. An interior node farther from the floor gets none.
+TEST(InterfaceMesh, InteriorNodesNextToAFloorAreSupported) {
+  for (const double y_sliver : {0.3, -0.05}) {
+    TwoBlocks tb;
+    // Body outline (h = 1) whose bottom edge skips x = 2: (1, b) -> (3, b), b = -0.1 when the
+    // sliver node is inside the floor (the outline is then 0.1 inside too).
+    const double b = y_sliver < 0 ? -0.1 : 0.0;
+    ContactBoundary body;
+    body.entity = 0;
+    const std::vector<Vec2> loop = {{0, b}, {1, b}, {3, b}, {4, b}, {4, 1}, {4, 2}, {3, 2},
+                                    {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+    for (const Vec2& v : loop) {
+      tb.x.push_back(v);
+      tb.h.push_back(1.0);
+      tb.entity.push_back(0);
+    }
+    for (std::size_t k = 0; k < loop.size(); ++k)
+      body.edges.push_back({int32_t(k), int32_t((k + 1) % loop.size())});
+    tb.boundaries.push_back(body);
+    const int32_t sliver = int32_t(tb.x.size());
+    tb.x.emplace_back(2.2, y_sliver), tb.h.push_back(1.0), tb.entity.push_back(0);
+    const int32_t deep = int32_t(tb.x.size());
+    tb.x.emplace_back(2, 1.0), tb.h.push_back(1.0), tb.entity.push_back(0);
+    add_polyline(tb, {{5, 0}, {-1, 0}}, 1.0, 1);
+    tb.pairs = {pair_of_entities(0, 1, 0.1)};
+    const auto els = tb.build();
+    int n_sliver = 0;
+    for (const auto& el : els) {
+      EXPECT_NE(el.p, deep) << "interior node 1 h above the floor";
+      if (el.p != sliver) continue;
+      ++n_sliver;
+      EXPECT_TRUE(el.node_to_segment);
+      EXPECT_EQ(tb.entity[el.q1], 1);
+      EXPECT_NEAR(el.gap0, y_sliver, 1e-12);  // floor y = 0, normal +y
+      EXPECT_NEAR(el.normal.y(), 1.0, 1e-12);
+    }
+    EXPECT_EQ(n_sliver, 1) << "sliver node at y = " << y_sliver;
+  }
+}
+
+// A particle in no triangle ("free") 0.6 mm above a rigid floor gets a node-to-segment element
+// against the floor segment under it (open gap 0.6, within reach 1.4 h), in dynamic runs only
+// (free_particle_contact); farther than the reach it gets none, and without the free flag it is
+// an interior particle more than h/2 from the floor and far from its body's outline: none.
+TEST(InterfaceMesh, FreeParticleNearAToolGetsAnElementInDynamicRunsOnly) {
+  for (const bool axisymmetric : {false, true}) {
+    TwoBlocks tb;
+    tb.add_rectangle(10, 5, 14, 6, 5, 2, 0);  // the rest of the body, far away
+    add_polyline(tb, {{5, 0}, {-1, 0}}, 1.0, 1);
+    const int32_t p = int32_t(tb.x.size());
+    tb.x.emplace_back(2.4, 0.6), tb.h.push_back(1.0), tb.entity.push_back(0);
+    const int32_t far = int32_t(tb.x.size());
+    tb.x.emplace_back(3.6, 1.6), tb.h.push_back(1.0), tb.entity.push_back(0);
+    std::vector<uint8_t> free(tb.x.size(), 0);
+    free[p] = free[far] = 1;
+    tb.pairs = {pair_of_entities(0, 1, 0.1)};
+    InterfaceInput in;
+    in.x = &tb.x, in.h = &tb.h, in.entity = &tb.entity, in.boundaries = tb.boundaries;
+    in.pairs = &tb.pairs;
+    in.analysis = axisymmetric ? AnalysisType::Axisymmetric : AnalysisType::PlaneStrain;
+    in.free = &free;
+    in.free_particle_contact = true;
+    InterfaceStats st;
+    auto els = build_contact_interface(in, &st);
+    ASSERT_EQ(els.size(), 1u);
+    const InterfaceElement& el = els[0];
+    EXPECT_EQ(el.p, p);
+    EXPECT_TRUE(el.node_to_segment);
+    EXPECT_NEAR(el.gap0, 0.6, 1e-12);
+    EXPECT_NEAR(el.xi, 0.6, 1e-12);  // the floor segment x = 3 -> 2 under p
+    EXPECT_EQ(st.free_elements, 1u);
+    // Weight h_c A, A = h t (plane strain, t = 1) or h 2 pi r_p (the ring of the particle).
+    const double area = axisymmetric ? 1.0 * 2 * M_PI * 2.4 : 1.0;
+    EXPECT_NEAR(el.weight, el.hc * area, 1e-12);
+    in.free_particle_contact = false;  // quasi-static run
+    EXPECT_TRUE(build_contact_interface(in).empty());
+    in.free = nullptr;  // not flagged free: an interior particle
+    EXPECT_TRUE(build_contact_interface(in).empty());
+  }
 }

@@ -1,8 +1,9 @@
 // Unit tests of the ACIM contact inside complete runs (SPEC §5): self-contact of a U-shaped
 // strip, contact release without adhesion, the reach limit, the contact columns of history.csv,
-// and Newton convergence with a fixed contact set. The kernel and the interface-mesh construction
-// on their own are covered by test_contact.cpp; here everything goes through parse_case and
-// Simulation::advance / run_simulation.
+// Newton convergence with a fixed contact set, the axisymmetric patch and a free particle landing
+// on a floor (node-to-segment element). The kernel and the
+// interface-mesh construction on their own are covered by test_contact.cpp; here everything goes
+// through parse_case and Simulation::advance / run_simulation.
 #include "pfem/contact/interface_kernel.hpp"
 #include "pfem/driver/run_driver.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
@@ -806,4 +807,74 @@ TEST(ContactRun, AxisymmetricPatchTransmitsUniformPressureExactly) {
   EXPECT_LT(worst, 1e-8);
   EXPECT_NEAR(axis_p / q, 1.0, 1e-8);
   EXPECT_NEAR(sim.contact_stats().max_penetration, q * h / KN, 1e-3 * q * h / KN);
+}
+
+// =============================================================================================
+// 7. A free particle dropped onto a rigid floor (g = 9810 mm/s^2, drop 1 mm, impact speed
+// sqrt(2 g H) = 140 mm/s, 0.14 mm per increment; Bossak and Newmark): it lands and stays on the
+// floor instead of passing through, and never rebounds above its drop height (the rebound energy
+// does not exceed the impact energy). The particle is one corner of a 4-particle body moved 3 mm
+// away from the other three (which hang from two fixed particles), so that it is in no triangle;
+// it has no spacing of its own (h = 0) and the mass of a square of the body spacing.
+TEST(ContactRun, FreeParticleDroppedOnAFloorLandsAndStays) {
+  for (const char* scheme : {"bossak", "newmark"}) {
+    json j = json::parse(R"({
+      "gravity": [0, -9810],
+      "time": {"scheme": "bossak", "dt": 0.001, "end_time": 0.15},
+      "materials": {"m": {"type": "linear_elastic", "E": 1000.0, "nu": 0.3, "density": 1.0}},
+      "bodies": [{"name": "grain", "material": "m",
+                  "geometry": {"rectangle": [0, 1, 0.5, 1.5], "spacing": 0.5, "fill": "regular"}}],
+      "boundary_conditions": [{"select": {"box": [-1, 1.25, 1, 2]}, "type": "fixed"}],
+      "tools": [{"name": "floor", "closed": false, "outline": [[4, 0], [2, 0]], "spacing": 0.5}],
+      "contact": {"pairs": [{"bodies": ["grain", "floor"], "normal_penalty": 1e4}]},
+      "output": {"progress": false, "vtu": false}})");
+    j["time"]["scheme"] = scheme;
+    const CaseConfig cfg = parse_case(j);
+    Model m = build_model(cfg);
+    int32_t g = -1;
+    for (std::size_t i = 0; i < m.particles.size(); ++i)
+      if ((m.particles.x[i] - Vec2(0.5, 1.0)).norm() < 1e-9) g = int32_t(i);
+    ASSERT_GE(g, 0);
+    m.particles.x[g] = m.particles.x0[g] = Vec2(3.1, 1.0);
+    Simulation sim(cfg, std::move(m));
+    const Particles& P = sim.model().particles;
+    ASSERT_EQ(P.is_free[g], 1);
+    const double mass = P.mass[g], gy = 9810.0, drop = 1.0;
+    double y_min = 1e300, rebound = -1e300, impact_speed = 0;
+    bool landed = false, had_element = false;
+    for (int k = 0; k < 150; ++k) {
+      const double v_before = P.v[g].y();
+      const StepReport r = sim.advance(0.001);
+      ASSERT_TRUE(r.converged) << scheme << " increment " << k << ": " << r.message;
+      for (const InterfaceElement& el : sim.interface_elements()) had_element |= el.p == g;
+      y_min = std::min(y_min, P.x[g].y());
+      if (!landed && P.v[g].y() > v_before + 1e-9 && P.x[g].y() < 0.1) {
+        landed = true;
+        impact_speed = -v_before;
+      }
+      if (landed) rebound = std::max(rebound, P.x[g].y());
+    }
+    EXPECT_EQ(P.is_free[g], 1);
+    const double E_impact = mass * gy * drop;                     // = 1/2 m v^2 at impact
+    const double E_rebound = mass * gy * std::max(rebound, 0.0);  // at the top of the bounce
+    std::printf("  %s:\n", scheme);
+    note("free particle: speed one increment before the impact [mm/s]", impact_speed,
+         "(sqrt(2 g H) = 140)");
+    note("free particle: lowest y [mm]", y_min, "(floor y = 0)");
+    note("free particle: highest y after the impact [mm]", rebound, "(drop 1 mm)");
+    note("free particle: rebound / impact energy", E_rebound / E_impact, "(<= 1)");
+    note("free particle: final y [mm]", P.x[g].y(), "(-m g / (K_N t) = -2.5e-10)");
+    note("free particle: final speed [mm/s]", P.v[g].norm());
+    EXPECT_TRUE(had_element) << scheme;
+    EXPECT_TRUE(landed) << scheme;
+    // No pass-through: it stops on the floor. The contact spring K_N A / h_c = K_N t = 1e4 N/mm
+    // (A = h_c t: the particle has no h of its own) holds its weight m g = 2.5e-6 N at 2.5e-10
+    // mm; the impact increment closes at most v dt = 0.14 mm against that spring, which stops
+    // the particle within 1e-5 mm: 1e-3 mm bounds it with margin.
+    EXPECT_GT(y_min, -1e-3) << scheme;
+    EXPECT_LE(E_rebound, E_impact) << scheme;
+    // At rest on the floor at the end: its weight on the spring.
+    EXPECT_NEAR(P.x[g].y(), -mass * gy / (1e4 * 1.0), 1e-9) << scheme;
+    EXPECT_LT(P.v[g].norm(), 1e-6 * impact_speed) << scheme;
+  }
 }

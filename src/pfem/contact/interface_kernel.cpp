@@ -70,4 +70,18 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
   return r;
 }
 
+void settle_free_particles(const std::vector<InterfaceElement>& elements,
+                           const std::vector<double>& sigma_n, const std::vector<uint8_t>& is_free,
+                           std::vector<Vec2>& v, std::vector<Vec2>& a) {
+  for (std::size_t k = 0; k < elements.size() && k < sigma_n.size(); ++k) {
+    const InterfaceElement& el = elements[k];
+    if (!(sigma_n[k] < 0) || !is_free[el.p]) continue;
+    const Vec2& N = el.normal;
+    const Vec2 v_base = (1 - el.xi) * v[el.q1] + el.xi * v[el.q2];
+    const Vec2 a_base = (1 - el.xi) * a[el.q1] + el.xi * a[el.q2];
+    v[el.p] -= (v[el.p] - v_base).dot(N) * N;
+    a[el.p] -= (a[el.p] - a_base).dot(N) * N;
+  }
+}
+
 }  // namespace pfem

@@ -33,4 +33,18 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
 // Norton-Hoff friction coefficient mu(v, eta) = nu(|v|) kappa(eta) and d mu / d|v|.
 double norton_hoff_mu(const FrictionConfig& f, double speed, double eta, double* dmu_dspeed);
 
+// Inelastic landing of free particles (dynamic runs, after the velocity update of a converged
+// increment). A penalty contact that closes within one increment stops the particle in that
+// increment (omega_c dt >> 1): the Newmark/Bossak update then stores the contact impulse as an
+// acceleration a_{n+1} ~ v / dt, and the next increment's average of a_n and a_{n+1} applies
+// half of it again after the contact has opened, which throws the particle off with more energy
+// than it came with. A body node spreads that impulse into its continuum; a free particle has
+// none. So a free particle that is the apex of an element in contact at t_{n+1}
+// (sigma_n[k] < 0) keeps no normal velocity and no normal acceleration relative to the element's
+// base (its projection point): a perfectly inelastic normal impact, as for a lump of powder. The
+// tangential motion is left to the friction law.
+void settle_free_particles(const std::vector<InterfaceElement>& elements,
+                           const std::vector<double>& sigma_n, const std::vector<uint8_t>& is_free,
+                           std::vector<Vec2>& v, std::vector<Vec2>& a);
+
 }  // namespace pfem

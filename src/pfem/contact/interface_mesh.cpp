@@ -27,9 +27,88 @@ void boundary_normals(const std::vector<Vec2>& x, const std::vector<std::array<i
 
 namespace {
 
+// Depth (fraction of h) beyond which a node inside a partner that no closed gap element holds
+// gets a node-to-segment element.
+constexpr double kPenetrationDepth = 0.01;
+
 inline uint64_t edge_key(int32_t a, int32_t b) {
   return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
 }
+
+// Boundary segments bucketed on a uniform grid (compressed rows), for nearest-segment queries.
+class SegmentGrid {
+ public:
+  SegmentGrid(const std::vector<Vec2>& X, const std::vector<std::array<int32_t, 2>>& edges,
+              double cell) {
+    if (edges.empty() || !(cell > 0)) return;
+    lo_ = hi_ = X[edges[0][0]];
+    for (const auto& e : edges)
+      for (int32_t i : e) lo_ = lo_.cwiseMin(X[i]), hi_ = hi_.cwiseMax(X[i]);
+    // At most ~4e6 cells: a coarser cell for a large extent.
+    const Vec2 ext = hi_ - lo_;
+    cell_ = std::max(cell, std::sqrt((ext.x() + cell) * (ext.y() + cell) / 4e6));
+    nx_ = int64_t(ext.x() / cell_) + 1, ny_ = int64_t(ext.y() / cell_) + 1;
+    // Each segment goes into the 3 x 3 cells around samples 1/4 cell apart along it: a superset
+    // of the cells it passes through.
+    std::vector<std::pair<int64_t, int32_t>> entries;
+    for (std::size_t k = 0; k < edges.size(); ++k) {
+      const Vec2 a = X[edges[k][0]], b = X[edges[k][1]];
+      const int n = 1 + int(std::ceil(4 * (b - a).norm() / cell_));
+      int64_t last = -1;
+      for (int s = 0; s <= n; ++s) {
+        const Vec2 q = a + (b - a) * (double(s) / n);
+        const int64_t ci = cell_x(q.x()), cj = cell_y(q.y());
+        if (ci * ny_ + cj == last) continue;
+        last = ci * ny_ + cj;
+        for (int64_t i = std::max<int64_t>(ci - 1, 0); i <= std::min(ci + 1, nx_ - 1); ++i)
+          for (int64_t j = std::max<int64_t>(cj - 1, 0); j <= std::min(cj + 1, ny_ - 1); ++j)
+            entries.emplace_back(i * ny_ + j, int32_t(k));
+      }
+    }
+    std::sort(entries.begin(), entries.end());
+    entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
+    start_.assign(std::size_t(nx_ * ny_ + 1), 0);
+    for (const auto& en : entries) ++start_[std::size_t(en.first + 1)];
+    for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    items_.reserve(entries.size());
+    for (const auto& en : entries) items_.push_back(en.second);
+    stamp_.assign(edges.size(), 0);
+  }
+  // Calls f(k) once for every segment k that may come within r of x.
+  template <class F>
+  void near(const Vec2& x, double r, F&& f) {
+    if (start_.empty() || x.x() + r < lo_.x() || x.x() - r > hi_.x() || x.y() + r < lo_.y() ||
+        x.y() - r > hi_.y())
+      return;
+    ++query_;
+    const int64_t i0 = cell_x(x.x() - r), i1 = cell_x(x.x() + r);
+    const int64_t j0 = cell_y(x.y() - r), j1 = cell_y(x.y() + r);
+    for (int64_t i = i0; i <= i1; ++i)
+      for (int64_t j = j0; j <= j1; ++j) {
+        const std::size_t c = std::size_t(i * ny_ + j);
+        for (int32_t m = start_[c]; m < start_[c + 1]; ++m) {
+          const int32_t k = items_[std::size_t(m)];
+          if (stamp_[std::size_t(k)] == query_) continue;
+          stamp_[std::size_t(k)] = query_;
+          f(k);
+        }
+      }
+  }
+
+ private:
+  int64_t cell_x(double x) const {
+    return std::clamp<int64_t>(int64_t(std::floor((x - lo_.x()) / cell_)), 0, nx_ - 1);
+  }
+  int64_t cell_y(double y) const {
+    return std::clamp<int64_t>(int64_t(std::floor((y - lo_.y()) / cell_)), 0, ny_ - 1);
+  }
+  Vec2 lo_ = Vec2::Zero(), hi_ = Vec2::Zero();
+  double cell_ = 1;
+  int64_t nx_ = 0, ny_ = 0;
+  std::vector<int32_t> start_, items_;
+  std::vector<uint32_t> stamp_;
+  uint32_t query_ = 0;
+};
 
 }  // namespace
 
@@ -57,12 +136,12 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
   }
 
   // Local numbering of every boundary node taking part in some pair.
-  std::vector<int32_t> local_of;
   std::vector<int32_t> global;
   std::unordered_map<int32_t, int32_t> local;
   std::vector<std::array<int32_t, 2>> segments;
   std::unordered_map<uint64_t, int32_t> edge_owner;  // oriented edge -> entity
   std::vector<std::array<int32_t, 2>> all_edges;
+  std::vector<int32_t> edge_entity;                  // owner of all_edges[k]
   for (const auto& b : in.boundaries) {
     bool involved = false;
     for (const auto& p : pairs) involved |= p.a_index == b.entity || p.b_index == b.entity;
@@ -73,9 +152,9 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
       segments.push_back({local[e[0]], local[e[1]]});
       edge_owner.emplace(edge_key(e[0], e[1]), b.entity);
       all_edges.push_back(e);
+      edge_entity.push_back(b.entity);
     }
   }
-  if (global.size() < 3) return out;
   // Adjacency along the boundaries (for self-contact: p must not be a neighbour of q1 or q2).
   std::unordered_map<int32_t, std::array<int32_t, 4>> neighbours;
   auto add_neighbour = [&](int32_t a, int32_t b) {
@@ -102,24 +181,18 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     pts[k] = X[g] - shrink[E[g]] * H[g] * normal[g];
   }
   std::vector<SegmentCrossing> crossings;
-  const std::vector<Triangle> tris = constrained_delaunay(pts, segments, &crossings);
-  for (const SegmentCrossing& c : crossings) {
-    // The entities of the crossing constraint pieces; a crossing of two declared partners (or of
-    // a self-contact body with itself) is an overlap.
-    int32_t pair = -1;
-    for (std::size_t i = 0; i < c.ends.size() && pair < 0; ++i)
-      for (std::size_t j = i + 1; j < c.ends.size() && pair < 0; ++j) {
-        const int32_t ea = E[global[c.ends[i]]], eb = E[global[c.ends[j]]];
-        pair = pair_of[std::size_t(ea) * n_entities + eb];
-      }
-    if (pair >= 0) st.overlaps.push_back({c.at, pair});
-  }
+  std::vector<Triangle> tris;
+  if (global.size() >= 3) tris = constrained_delaunay(pts, segments, &crossings);
 
   // Oriented boundary neighbours of every node (incoming and outgoing edge).
   std::unordered_map<int32_t, std::array<int32_t, 2>> prev_next;
-  for (const auto& e : all_edges) {
+  std::unordered_map<int32_t, std::vector<int32_t>> incident;  // boundary edges at each node
+  for (std::size_t k = 0; k < all_edges.size(); ++k) {
+    const auto& e = all_edges[k];
     prev_next.try_emplace(e[0], std::array<int32_t, 2>{-1, -1}).first->second[1] = e[1];
     prev_next.try_emplace(e[1], std::array<int32_t, 2>{-1, -1}).first->second[0] = e[0];
+    incident[e[0]].push_back(int32_t(k));
+    incident[e[1]].push_back(int32_t(k));
   }
   std::unordered_map<uint64_t, char> made;  // (apex, base start) of the elements made so far
   // Makes the element (apex p, base q1->q2) if its projection falls on the (extended) base.
@@ -186,6 +259,254 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
         }
       if (!linked) ++st.rejected_projection;
     }
+  }
+
+  // ---- Second pass: node-to-segment elements where the gap triangulation cannot serve. -------
+  // Partners of each entity (self-contact is left to the gap triangulation) and the mean
+  // boundary spacing of each entity (grid cell, reach of free particles).
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> partners(n_entities);  // (pair, entity)
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const int a = pairs[k].a_index, b = pairs[k].b_index;
+    if (a == b) continue;
+    partners[a].emplace_back(int32_t(k), b);
+    partners[b].emplace_back(int32_t(k), a);
+  }
+  std::vector<double> h_sum(n_entities, 0.0), h_count(n_entities, 0.0);
+  for (int32_t g : global) h_sum[E[g]] += H[g], h_count[E[g]] += 1;
+  double cell = 0;  // the mean boundary spacing
+  for (int e = 0; e < n_entities; ++e) {
+    cell += h_sum[e];
+    if (h_count[e] > 0) h_sum[e] /= h_count[e];
+  }
+  cell /= std::max<double>(double(global.size()), 1.0);
+  SegmentGrid grid(X, all_edges, cell);
+
+  // The point of entity ent's boundary nearest to x (within r), and the side of x there. The
+  // straight path from x to that point crosses no boundary, so x is inside exactly when the
+  // points next to it in x's direction are: on the segment's inner side when the nearest point
+  // is inside a segment; at a vertex, in the angular sector around it that contains x, which is
+  // material when the edge bounding it clockwise leaves the vertex (material on the left of
+  // each edge). The sector test holds at convex and reflex corners and at vertices shared by
+  // several loops alike. side: signed distance, < 0 on the material side.
+  struct Probe {
+    int32_t edge = -1;            // nearest segment (-1: none within r)
+    double distance = 0, s = 0;   // distance, unclamped projection parameter on `edge`
+    Vec2 at = Vec2::Zero();       // the nearest point
+    double side = 0;
+    int32_t vertex = -1;          // the nearest point is this vertex of `edge`
+    std::array<int32_t, 2> sector{-1, -1};  // at `vertex`: edges clockwise and anticlockwise of x
+  };
+  auto unit_normal = [&](int32_t k) {
+    const Vec2 d = (X[all_edges[k][1]] - X[all_edges[k][0]]).normalized();
+    return Vec2(d.y(), -d.x());
+  };
+  auto probe = [&](const Vec2& x, int32_t ent, double r) {
+    Probe pr;
+    pr.distance = r;
+    grid.near(x, r, [&](int32_t k) {
+      if (edge_entity[k] != ent) return;
+      const Vec2 a = X[all_edges[k][0]], b = X[all_edges[k][1]];
+      const Vec2 d = b - a;
+      const double L2 = d.squaredNorm();
+      if (!(L2 > 0)) return;
+      const double s = (x - a).dot(d) / L2;
+      const Vec2 c = a + std::clamp(s, 0.0, 1.0) * d;
+      const double dist = (x - c).norm();
+      if (dist > pr.distance || (dist == pr.distance && pr.edge >= 0)) return;
+      pr.edge = k, pr.distance = dist, pr.s = s, pr.at = c;
+    });
+    if (pr.edge < 0) return pr;
+    const auto& e = all_edges[pr.edge];
+    if (pr.s > 0 && pr.s < 1) {
+      pr.side = (x - X[e[0]]).dot(unit_normal(pr.edge));
+      return pr;
+    }
+    pr.vertex = pr.s <= 0 ? e[0] : e[1];
+    const Vec2 dx = x - X[pr.vertex];
+    if (!(dx.squaredNorm() > 0)) return pr;  // on the vertex: side 0
+    const double ax = std::atan2(dx.y(), dx.x());
+    double cw = 1e300, ccw = 1e300;
+    for (int32_t k : incident.at(pr.vertex)) {
+      if (edge_entity[k] != ent) continue;
+      const int32_t other = all_edges[k][0] == pr.vertex ? all_edges[k][1] : all_edges[k][0];
+      const Vec2 dk = X[other] - X[pr.vertex];
+      const double ak = std::atan2(dk.y(), dk.x());
+      const double to_x = std::fmod(ax - ak + 4 * M_PI, 2 * M_PI);  // anticlockwise from k to x
+      const double from_x = std::fmod(ak - ax + 4 * M_PI, 2 * M_PI);
+      if (to_x < cw) cw = to_x, pr.sector[0] = k;
+      if (from_x < ccw) ccw = from_x, pr.sector[1] = k;
+    }
+    bool material = pr.sector[0] >= 0 && all_edges[pr.sector[0]][0] == pr.vertex;
+    if (pr.sector[0] == pr.sector[1]) {
+      // The end of an open tool: beyond it the tool counts as continued along its end segment
+      // over the projection margin (App. II.B), so x is inside when behind that line there.
+      const int32_t k = pr.sector[0];
+      const Vec2 a = X[all_edges[k][0]], d = X[all_edges[k][1]] - a;
+      const double s = (x - a).dot(d) / d.squaredNorm();
+      material = s >= -in.projection_margin && s <= 1 + in.projection_margin &&
+                 (x - a).dot(unit_normal(k)) < 0;
+    }
+    pr.side = material ? -pr.distance : pr.distance;
+    return pr;
+  };
+  // A node is "served" in a pair by an element of that pair that moves it: as the apex, or as a
+  // base node with a weight (1 - xi or xi) of at least 1/4; "held" when such an element is also
+  // closed at t_n (gap0 <= 0).
+  std::unordered_map<uint64_t, char> served;  // (node, pair) -> 1 served, 2 held
+  auto mark_served = [&](const InterfaceElement& el) {
+    const char v = el.gap0 <= 0 ? 2 : 1;
+    auto mark = [&](int32_t n) {
+      char& c = served[edge_key(n, el.pair)];
+      c = std::max(c, v);
+    };
+    mark(el.p);
+    if (1 - el.xi >= 0.25) mark(el.q1);
+    if (el.xi >= 0.25) mark(el.q2);
+  };
+  for (const InterfaceElement& el : out) mark_served(el);
+  auto service = [&](int32_t node, int32_t pair) {
+    auto it = served.find(edge_key(node, pair));
+    return it == served.end() ? 0 : int(it->second);
+  };
+
+  // Base segments for a node-to-segment element: the nearest segment, or the two segments that
+  // bound the sector of x at the nearest vertex.
+  auto bases = [&](const Probe& pr) {
+    return pr.vertex >= 0 ? pr.sector : std::array<int32_t, 2>{pr.edge, -1};
+  };
+  // Node-to-segment element: apex p against base k. The contact point is the nearest point of
+  // the segment (xi clamped to [0, 1]). Weight: the virtual-element volume h_c * A of a node of
+  // tributary area A = s t (plane strain) or s 2 pi max(r_p, s/6) (axisymmetric, the consistent
+  // ring share of a node, pi s^2 / 3 on the axis) with s = h_p limited to [h_c / 2, 2 h_c]. Then
+  // the force on p is sigma_N A = K_N (gap / h_c) A: the pressure-gap relation of the gap
+  // elements, on the node's own share of the surface, and a contact spring K_N A / h_c within a
+  // factor of two of a node of the gap mesh (the spacing of a particle in no triangle can be far
+  // from its size).
+  auto make_node_to_segment = [&](int32_t p, int32_t k, int32_t pair) {
+    const int32_t q1 = all_edges[k][0], q2 = all_edges[k][1];
+    if (p == q1 || p == q2) return false;
+    if (made.count(edge_key(p, q1))) return false;
+    InterfaceElement el;
+    el.p = p, el.q1 = q1, el.q2 = q2, el.pair = pair;
+    el.node_to_segment = true;
+    const Vec2 d = X[q2] - X[q1];
+    el.hc = d.norm();
+    if (!(el.hc > 0)) return false;
+    el.tangent = d / el.hc;
+    el.normal = Vec2(el.tangent.y(), -el.tangent.x());
+    el.xi = std::clamp((X[p] - X[q1]).dot(el.tangent) / el.hc, 0.0, 1.0);
+    el.gap0 = (X[p] - X[q1]).dot(el.normal) - pairs[pair].reference_gap;
+    // An isolated particle has no spacing of its own (all its Delaunay edges are outliers, h =
+    // 0): it takes the base length.
+    const double s = H[p] > 0 ? std::clamp(H[p], 0.5 * el.hc, 2 * el.hc) : el.hc;
+    const double area = s * (in.analysis == AnalysisType::Axisymmetric
+                                 ? 2 * M_PI * std::max(X[p].x(), s / 6)
+                                 : in.thickness);
+    el.weight = el.hc * area;
+    made.emplace(edge_key(p, q1), 1);
+    out.push_back(el);
+    mark_served(el);
+    return true;
+  };
+
+  // Candidates: boundary nodes (of bodies and tools), interior body particles within one h of
+  // their body's outline, free particles (dynamic runs).
+  std::vector<uint8_t> involved(n_entities, 0);
+  for (int e = 0; e < n_entities; ++e) involved[e] = !partners[e].empty();
+  for (std::size_t ip = 0; ip < X.size(); ++ip) {
+    const int32_t p = int32_t(ip);
+    const int32_t ent = E[p];
+    if (ent < 0 || ent >= n_entities || !involved[ent]) continue;
+    const bool boundary = local.count(p) > 0;
+    const bool free = !boundary && in.free && (*in.free)[p];
+    if (!free && !(H[p] > 0)) continue;
+    if (free && !in.free_particle_contact) continue;
+    if (!free && !in.body_node_to_segment) continue;
+    int near_outline = boundary ? 1 : -1;  // interior: checked when first needed
+    for (const auto& [pair, partner] : partners[ent]) {
+      const ContactPairConfig& pc = pairs[pair];
+      // Search radius: the reach for a free particle; one h (depth of a penetrated node, and
+      // distance of an approaching one) otherwise.
+      const double radius = free ? pc.reach_alpha * std::max(H[p], h_sum[partner]) : H[p];
+      const Probe pr = probe(X[p], partner, radius);
+      if (pr.edge < 0) continue;
+      // Penetrated: more than 1 % of h inside (a free particle: at all), unless already held;
+      // a shallower penetration is the penalty compliance of a contact the gap elements carry,
+      // or noise where two corners touch. Outside: free particles within reach; boundary nodes
+      // that no element serves, within one h and facing the partner (the partner's nearest point
+      // within 60 degrees of their outward normal: not across their own body, nor along their
+      // own face); interior nodes within h/2 (a node of a flat sliver along the partner).
+      const bool inside = pr.side < pc.reference_gap - (free ? 0.0 : kPenetrationDepth * H[p]);
+      const int have = service(p, pair);
+      if (inside ? have == 2
+                 : !(free ||
+                     (boundary && have == 0 && pr.side >= pc.reference_gap &&
+                      normal[p].dot(pr.at - X[p]) > 0.5 * pr.distance) ||
+                     (!boundary && pr.distance <= 0.5 * H[p])))
+        continue;
+      if (!free && near_outline < 0) {
+        const Probe own = probe(X[p], ent, H[p]);
+        near_outline = own.edge >= 0 ? 1 : 0;
+      }
+      if (!free && !near_outline) continue;
+      // Bases. Inside: the segment(s) p is behind (closed); at a vertex both faces of a reflex
+      // corner (normals more than ~25 degrees apart), else the one p is deeper behind. Outside:
+      // one segment that p faces across an open gap and projects on (extended base), the
+      // nearest line; never one whose line p is behind.
+      std::array<int32_t, 2> chosen{-1, -1};
+      std::array<double, 2> gap_of{0, 0};
+      int n_chosen = 0;
+      for (int32_t k : bases(pr)) {
+        if (k < 0 || edge_entity[k] != partner) continue;
+        const auto& e = all_edges[k];
+        const Vec2 d = X[e[1]] - X[e[0]];
+        const double gap = (X[p] - X[e[0]]).dot(unit_normal(k)) - pc.reference_gap;
+        const double xi = (X[p] - X[e[0]]).dot(d) / d.squaredNorm();
+        if (inside ? gap >= 0
+                   : gap < 0 || xi < -in.projection_margin || xi > 1 + in.projection_margin)
+          continue;
+        chosen[n_chosen] = k, gap_of[n_chosen] = gap, ++n_chosen;
+      }
+      if (n_chosen == 2) {
+        const bool reflex = inside && unit_normal(chosen[0]).dot(unit_normal(chosen[1])) < 0.9;
+        if (!reflex) {
+          // One face: the smaller gap (inside the deeper, outside the nearer line).
+          if (gap_of[1] < gap_of[0]) chosen[0] = chosen[1];
+          chosen[1] = -1, n_chosen = 1;
+        }
+      }
+      bool any = false;
+      for (int c = 0; c < n_chosen; ++c) any |= make_node_to_segment(p, chosen[c], pair);
+      if (any) ++(free ? st.free_elements : inside ? st.penetrated : st.approaching);
+    }
+  }
+
+  // Crossings of the shrunk boundaries of a declared pair (or of a self-contact body with
+  // itself): an overlap that no element resists when a node of the crossing is more than 1 % of
+  // h inside the partner and no closed element of the pair holds it (deeper than its h, or a
+  // depth the gap mesh missed), and every self-contact crossing. Otherwise held: the penetrated
+  // nodes are pushed out, or none is deeper than the penalty compliance (a crossing of the
+  // shrunk boundaries only, from the nodal normals at a sharp or new corner).
+  for (const SegmentCrossing& c : crossings) {
+    int32_t pair = -1;
+    for (std::size_t i = 0; i < c.ends.size() && pair < 0; ++i)
+      for (std::size_t j = i + 1; j < c.ends.size() && pair < 0; ++j) {
+        const int32_t ea = E[global[c.ends[i]]], eb = E[global[c.ends[j]]];
+        pair = pair_of[std::size_t(ea) * n_entities + eb];
+      }
+    if (pair < 0) continue;
+    const int32_t a = pairs[pair].a_index, b = pairs[pair].b_index;
+    bool loose = a == b;
+    for (std::size_t i = 0; i < c.ends.size() && !loose; ++i) {
+      const int32_t n = global[c.ends[i]];
+      if (E[n] != a && E[n] != b) continue;
+      // The crossing is on the partner's (shrunk) boundary: search that far, plus one h.
+      const Probe pr = probe(X[n], E[n] == a ? b : a, (X[n] - c.at).norm() + H[n]);
+      const bool deep =
+          pr.edge >= 0 && pr.side < pairs[pair].reference_gap - kPenetrationDepth * H[n];
+      loose = deep && service(n, pair) < 2;
+    }
+    (loose ? st.overlaps : st.held_overlaps).push_back({c.at, pair});
   }
   st.elements = out.size();
   if (stats) *stats = st;

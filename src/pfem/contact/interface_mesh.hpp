@@ -2,6 +2,10 @@
 // and tools is triangulated with a constrained Delaunay triangulation of the (slightly shrunk)
 // boundaries; every gap triangle that links a boundary segment q1-q2 of one entity to a node p of
 // another entity (or of a non-adjacent part of the same boundary) becomes an interface element.
+// The gap triangulation cannot serve nodes that are already inside a partner (the shrunk
+// boundaries cross there, or the node is not on its body's boundary at all) nor particles in no
+// triangle; those get node-to-segment elements of the same type against the partner's nearest
+// boundary segment (build_contact_interface, second pass).
 #pragma once
 #include "pfem/common/types.hpp"
 #include "pfem/io/case.hpp"
@@ -25,6 +29,7 @@ struct InterfaceElement {
   double xi = 0;                     // projection of p on the base line, X_proj = q1 + xi (q2 - q1)
   double gap0 = 0;                   // (X_p - X_q1).N - g_ref at t_n (negative: penetration)
   double weight = 0;                 // volume of the virtual element (1/2 hc^2 times thickness or 2 pi r)
+  bool node_to_segment = false;      // made by the second pass (weight hc * tributary area of p)
 };
 
 struct InterfaceStats {
@@ -33,13 +38,21 @@ struct InterfaceStats {
   std::size_t rejected_reach = 0;    // circumradius > reach_alpha * h
   std::size_t rejected_projection = 0;  // p projects outside the extended base (App. II.B)
   std::size_t rejected_pair = 0;     // the two entities are not a declared pair
-  // Boundaries of a declared pair that cross (after the f*h shrink): the bodies overlap there
-  // and no interface element can hold them apart. One entry per crossing point.
+  // Node-to-segment elements (second pass), counted per (node, pair):
+  std::size_t penetrated = 0;        // nodes inside a partner that no closed gap element holds
+  std::size_t approaching = 0;       // nodes within one h of a partner that no gap element serves
+  std::size_t free_elements = 0;     // free particles within reach
+  // Boundaries of a declared pair that cross (after the f*h shrink): the bodies overlap there.
+  // `overlaps`: crossings that no element holds apart: a node of the crossing more than 1 % of h
+  // inside the partner that no closed element holds (it is deeper than its h), or self-contact.
+  // `held_overlaps`: the other crossings (penetrated nodes held, mostly by node-to-segment
+  // elements, or none deeper than the penalty compliance). One entry per crossing point.
   struct Overlap {
     Vec2 at = Vec2::Zero();
     int32_t pair = -1;
   };
   std::vector<Overlap> overlaps;
+  std::vector<Overlap> held_overlaps;
 };
 
 struct InterfaceInput {
@@ -51,6 +64,16 @@ struct InterfaceInput {
   AnalysisType analysis = AnalysisType::PlaneStrain;
   double thickness = 1;
   double projection_margin = 0.1;  // App. II.B: base segment extended by this fraction each side
+  // Particles in no triangle (Model::is_free); null: every non-boundary particle is interior.
+  const std::vector<uint8_t>* free = nullptr;
+  // Free particles within reach of a partner get node-to-segment elements. Only for dynamic
+  // runs: a free particle has no stiffness of its own, so in a quasi-static run the penalty would
+  // be its only equation (singular while the gap is open or tangentially).
+  bool free_particle_contact = false;
+  // Body nodes the gap mesh cannot serve (penetrated, unserved, interior slivers) get
+  // node-to-segment elements too. Off by default: it changes granular deposits (free-surface
+  // grains re-attach differently) and is not validated yet for the powder cases.
+  bool body_node_to_segment = false;
 };
 
 std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,

@@ -295,6 +295,9 @@ void Simulation::build_interfaces() {
   in.pairs = &model_.contacts;
   in.analysis = model_.analysis;
   in.thickness = model_.thickness;
+  // Free particles get contact elements too, in dynamic runs only (contact/interface_mesh.hpp).
+  in.free = &model_.particles.is_free;
+  in.free_particle_contact = TimeScheme::from(config_.time).dynamic;
   for (std::size_t b = 0; b < model_.bodies.size(); ++b)
     in.boundaries.push_back({int32_t(b), model_.bodies[b].boundary_edges});
   for (const Tool& t : model_.tools) {
@@ -326,6 +329,10 @@ void Simulation::build_interfaces() {
   InterfaceStats stats;
   interface_ = build_contact_interface(in, &stats);
   interface_overlaps_ = stats.overlaps;
+  // At t = 0 every crossing is an input error, also one that node-to-segment elements hold.
+  if (increment_ == 0)
+    interface_overlaps_.insert(interface_overlaps_.end(), stats.held_overlaps.begin(),
+                               stats.held_overlaps.end());
   if (!interface_overlaps_.empty() && increment_ > 0) {
     const auto& o = interface_overlaps_.front();
     const ContactPairConfig& pair = model_.contacts[o.pair];
@@ -962,6 +969,8 @@ StepReport Simulation::advance(double dt) {
     }
     previous_increment_[i] = du[i];
   }
+  // Free particles in contact land inelastically (contact/interface_kernel.hpp).
+  if (scheme.dynamic) settle_free_particles(interface_, interface_sigma_n_, P.is_free, P.v, P.a);
   energies_.external_work += work;
   last_external_ = fext;
   time_ = t_new;
