@@ -215,7 +215,6 @@ struct TwoBlocks {
       b.edges.push_back({loop[k], loop[(k + 1) % loop.size()]});
     boundaries.push_back(b);
   }
-  bool body_node_to_segment = true;  // the builder's full capability (off in runs)
   std::vector<InterfaceElement> build(InterfaceStats* st = nullptr) {
     InterfaceInput in;
     in.x = &x;
@@ -223,7 +222,6 @@ struct TwoBlocks {
     in.entity = &entity;
     in.boundaries = boundaries;
     in.pairs = &pairs;
-    in.body_node_to_segment = body_node_to_segment;
     return build_contact_interface(in, st);
   }
 };

@@ -1,7 +1,7 @@
 // Unit tests of the ACIM contact inside complete runs (SPEC §5): self-contact of a U-shaped
 // strip, contact release without adhesion, the reach limit, the contact columns of history.csv,
-// Newton convergence with a fixed contact set, the axisymmetric patch and a free particle landing
-// on a floor (node-to-segment element). The kernel and the
+// Newton convergence with a fixed contact set, the axisymmetric patch, a block pushed into a floor
+// (node-to-segment elements) and a free particle landing on a floor. The kernel and the
 // interface-mesh construction on their own are covered by test_contact.cpp; here everything goes
 // through parse_case and Simulation::advance / run_simulation.
 #include "pfem/contact/interface_kernel.hpp"
@@ -810,7 +810,102 @@ TEST(ContactRun, AxisymmetricPatchTransmitsUniformPressureExactly) {
 }
 
 // =============================================================================================
-// 7. A free particle dropped onto a rigid floor (g = 9810 mm/s^2, drop 1 mm, impact speed
+// 7. Penetrated nodes keep contact: an elastic block (h = 0.5, E = 1000) under a top pressure
+// p = 1 MPa rests on a rigid frictionless floor. After the first (equilibrium) increment the
+// whole block is moved rigidly 0.05 mm = 0.1 h into the floor (no strain: the stresses stay those
+// of equilibrium). With f = 0.04 the shrunk boundaries cross along the whole bottom (0.1 h >
+// 2 f h), so the gap triangulation has no element there; every bottom node gets a node-to-segment
+// element with gap -0.05 mm and the penalty pushes the block back out, in one increment, to the
+// penalty equilibrium penetration p h_c / K_N (5e-5 mm), not 0.1 h. The increment after (gap
+// elements again) returns to the first equilibrium, and the floor carries p W throughout.
+TEST(ContactRun, BlockPushedIntoAFloorIsPushedBackToEquilibrium) {
+  const double p = 1.0, KN = 1e4, h = 0.5, W = 2.0, depth = 0.05;
+  const json j = json::parse(R"({
+    "time": {"scheme": "quasi_static", "dt": 0.1, "end_time": 1.0},
+    "newton": {"residual_tolerance": 1e-11},
+    "remeshing": {"every": 0},
+    "materials": {"m": {"type": "linear_elastic", "E": 1000.0, "nu": 0.3, "density": 1.0}},
+    "bodies": [{"name": "block", "material": "m",
+                "geometry": {"rectangle": [0, 0, 2, 1], "spacing": 0.5, "fill": "regular"}}],
+    "boundary_conditions": [{"select": {"nearest": [1, 1]}, "type": "fixed", "components": ["x"]}],
+    "loads": [{"type": "pressure", "select": {"segment": [0, 1, 2, 1]}, "value": 1.0}],
+    "tools": [{"name": "floor", "closed": false, "outline": [[3, 0], [-1, 0]], "spacing": 0.5}],
+    "contact": {"pairs": [{"bodies": ["block", "floor"], "normal_penalty": 1e4,
+                           "shrink_factor": 0.04}]},
+    "output": {"progress": false, "vtu": false}})");
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  Particles& P = sim.model().particles;
+  std::vector<int32_t> bottom;
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (!sim.model().is_tool_node(int32_t(i)) && std::abs(P.x0[i].y()) < 1e-9)
+      bottom.push_back(int32_t(i));
+  ASSERT_EQ(bottom.size(), 5u);
+  auto worst_penetration = [&]() {
+    double w = 0;
+    for (int32_t i : bottom) w = std::max(w, -P.x[i].y());
+    return w;
+  };
+  ASSERT_TRUE(sim.advance(0.1).converged);
+  std::vector<double> y_eq;
+  for (int32_t i : bottom) y_eq.push_back(P.x[i].y());
+  const double pen_eq = worst_penetration();
+  EXPECT_NEAR(sim.tool_forces()[0].y(), p * W, 1e-8 * p * W);  // the floor pushes up
+  // The pressure acts on the top edge at t_n (plane-strain lateral expansion: W (1 + O(nu p/E))).
+  double top_lo = 1e300, top_hi = -1e300;
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (!sim.model().is_tool_node(int32_t(i)) && std::abs(P.x0[i].y() - 1.0) < 1e-9)
+      top_lo = std::min(top_lo, P.x[i].x()), top_hi = std::max(top_hi, P.x[i].x());
+  const double F_top = p * (top_hi - top_lo);
+  // Rigid move into the floor.
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (!sim.model().is_tool_node(int32_t(i))) P.x[i].y() -= depth;
+  sim.request_remesh();
+  const StepReport r = sim.advance(0.1);
+  ASSERT_TRUE(r.converged) << r.message;
+  std::size_t held = 0;
+  double s_inner = 0;  // spacing of the inner bottom nodes (their tributary width)
+  for (const InterfaceElement& el : sim.interface_elements()) {
+    const auto it = std::find(bottom.begin(), bottom.end(), el.p);
+    if (!el.node_to_segment || it == bottom.end()) continue;
+    ++held;
+    EXPECT_NEAR(el.gap0, -depth + y_eq[std::size_t(it - bottom.begin())], 1e-12);
+    if (std::abs(P.x0[el.p].x() - 1.0) < 1e-9) s_inner = el.weight / el.hc;
+  }
+  const double pen_pushed = worst_penetration();
+  EXPECT_EQ(sim.contact_stats().overlaps, 0u);  // held, not reported
+  const double F_pushed = sim.tool_forces()[0].y();
+  ASSERT_TRUE(sim.advance(0.1).converged);
+  double back = 0;
+  for (std::size_t k = 0; k < bottom.size(); ++k)
+    back = std::max(back, std::abs(P.x[bottom[k]].y() - y_eq[k]));
+  // Node-to-segment equilibrium of an inner bottom node: it carries p h on its tributary width
+  // s (its nodal spacing, clamped to [h_c/2, 2 h_c]): K_N (g / h_c) s = p h, g = p h h_c / (K_N s).
+  const double pen_nts = p * h * h / (KN * s_inner);
+  note("pushed block: node-to-segment elements on the bottom row", double(held), "(5)");
+  note("pushed block: equilibrium penetration before [mm]", pen_eq, "(p h / K_N = 5e-5)");
+  note("pushed block: penetration after the push-out [mm]", pen_pushed, "(vs 0.05 pushed in)");
+  note("pushed block: expected p h h_c / (K_N s) [mm]", pen_nts);
+  note("pushed block: floor force after the push-out / (p L_top)", F_pushed / F_top, "(1)");
+  note("pushed block: max |y - y_eq| one increment later [mm]", back);
+  EXPECT_EQ(held, 5u);
+  // Before: uniform pressure through the gap elements, penetration p h_c / K_N at the inner
+  // nodes (the corner nodes carry half the load).
+  EXPECT_NEAR(pen_eq, p * h / KN, 1e-3 * p * h / KN);
+  // Pushed out in one increment to the penalty equilibrium of the node-to-segment elements, not
+  // left 0.1 h deep. The corner nodes have the same spring for half the load, so the block
+  // bends slightly and the inner nodes carry a little more than p h: 2 %.
+  EXPECT_NEAR(pen_pushed, pen_nts, 0.02 * pen_nts);
+  EXPECT_NEAR(F_pushed, F_top, 1e-8 * F_top);
+  // Gap elements again: back at the first equilibrium (elastic, frictionless, rigid move), up
+  // to the choice of gap triangles between coincident nodes (Delaunay ties: a node can be the
+  // apex of one element or of two), which changes the discrete penetration by about 1 % of
+  // p h / K_N.
+  EXPECT_LT(back, 0.02 * p * h / KN);
+}
+
+// =============================================================================================
+// 8. A free particle dropped onto a rigid floor (g = 9810 mm/s^2, drop 1 mm, impact speed
 // sqrt(2 g H) = 140 mm/s, 0.14 mm per increment; Bossak and Newmark): it lands and stays on the
 // floor instead of passing through, and never rebounds above its drop height (the rebound energy
 // does not exceed the impact energy). The particle is one corner of a 4-particle body moved 3 mm

@@ -421,7 +421,6 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     const bool free = !boundary && in.free && (*in.free)[p];
     if (!free && !(H[p] > 0)) continue;
     if (free && !in.free_particle_contact) continue;
-    if (!free && !in.body_node_to_segment) continue;
     int near_outline = boundary ? 1 : -1;  // interior: checked when first needed
     for (const auto& [pair, partner] : partners[ent]) {
       const ContactPairConfig& pc = pairs[pair];

@@ -70,10 +70,6 @@ struct InterfaceInput {
   // runs: a free particle has no stiffness of its own, so in a quasi-static run the penalty would
   // be its only equation (singular while the gap is open or tangentially).
   bool free_particle_contact = false;
-  // Body nodes the gap mesh cannot serve (penetrated, unserved, interior slivers) get
-  // node-to-segment elements too. Off by default: it changes granular deposits (free-surface
-  // grains re-attach differently) and is not validated yet for the powder cases.
-  bool body_node_to_segment = false;
 };
 
 std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
