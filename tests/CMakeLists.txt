@@ -23,3 +23,17 @@ endfunction()
 
 add_subdirectory(unit)
 add_subdirectory(validation)
+
+# Every bundled example case must pass `pfem check` (matpoint files are material-point cases,
+# read by `pfem matpoint`; test_material_point covers them). Label "examples".
+file(GLOB_RECURSE pfem_example_cases CONFIGURE_DEPENDS RELATIVE ${CMAKE_SOURCE_DIR}/examples
+     ${CMAKE_SOURCE_DIR}/examples/*.json)
+foreach(rel ${pfem_example_cases})
+  if(rel MATCHES "^matpoint/")
+    continue()
+  endif()
+  string(REPLACE "/" "." test_name "${rel}")
+  add_test(NAME example_check.${test_name}
+           COMMAND pfem_cli check ${CMAKE_SOURCE_DIR}/examples/${rel})
+  set_tests_properties(example_check.${test_name} PROPERTIES LABELS examples TIMEOUT 120)
+endforeach()
