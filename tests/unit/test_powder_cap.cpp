@@ -29,6 +29,7 @@ using namespace pfem;
 using nlohmann::json;
 
 enum Zone { kElastic = 0, kDP = 1, kApex = 2, kCap = 3, kCorner = 4 };
+constexpr int kVertexZone = kApex;  // the regularised DP vertex (zone 2)
 constexpr int kEtaBar = kInternalOffset + 0, kEtaP = kInternalOffset + 1,
               kZone = kInternalOffset + 4, kS1 = kInternalOffset + 5,
               kIter = kInternalOffset + 6;
@@ -377,6 +378,101 @@ TEST(PowderCap, HardeningResumesAtThePreviousMaximum) {
   EXPECT_GT(b.state[kEtaBar], sn[kEtaBar]);
   EXPECT_EQ(b.state[kEtaBar], b.state[kEtaP]);
   EXPECT_LE(cap_residual(b.S, m.prm.s1(b.state[kEtaBar]), m.prm), 1e-10);
+}
+
+// Low pressure, large shear, b2 = 1e-5 MPa (SPEC §6.2 data, the bulk density 3.2655 of the
+// industrial part): the states of repro_half_punch_block.json where the global Newton iteration
+// stalls. The steps start stress-free and are taken from its first iterations: DP flow at
+// p ~ -1e-3 MPa, and vertex returns with tension of 1e-2 MPa (10^4 p_a) and 4e-2 MPa, all with
+// q_trial ~ 10^3..3 10^4 b2, so the plastic multipliers are large. The consistent tangent holds
+// here, so the stall is not caused by a wrong tangent.
+// The stencil is scaled with the step (h = 1e-4 |E|): the steps are ~1e-6 in strain and S varies
+// on that scale (third derivative ~|S| / |E|^3), so the fixed h = 1e-8 of check_model would give
+// a truncation error ~(h/|E|)^2 = 1e-4. Here truncation ~1e-8 and round-off ~1e-16 |S| / h
+// <= 1e-12 of the largest tangent entry; 1e-6 as in check_model.
+json cuadro_47_loose() {
+  json j = cuadro_47();
+  j["density"] = 3.2655;
+  return j;
+}
+
+TEST(PowderCap, TangentAtLowPressureShear) {
+  Model m(cuadro_47_loose());
+  const StateVec sn = m.state(iso(0));
+  const double pa = (1 - 0.9) * m.prm.b2 / m.prm.b1;
+  struct Step {
+    const char* name;
+    Voigt E;
+    int zone;
+  };
+  const Step steps[] = {
+      {"dp, p ~ -1e-3", Voigt(-2.785e-08, -3.678e-08, 0, 1.130e-06), kDP},
+      {"dp, p ~ -2e-2", Voigt(-3.211e-06, 2.030e-06, 0, -5.907e-06), kDP},
+      {"vertex, p_t ~ 1e-2", Voigt(-2.122e-06, 2.546e-06, 0, -1.831e-07), kVertexZone},
+      {"vertex, p_t ~ 4e-2", Voigt(6.264e-06, -3.775e-06, 0, -2.162e-05), kVertexZone},
+  };
+  for (const Step& st : steps) {
+    SCOPED_TRACE(st.name);
+    const MaterialPointOutput base = m.update(sn, st.E);
+    ASSERT_EQ(base.state[kZone], st.zone);
+    const double p = pq_p(base.S), q = pq_q(base.S);
+    // On the DP line; on the vertex zone's side of p_a.
+    EXPECT_LE(dp_residual(base.S, m.prm), 1e-10);
+    if (st.zone == kVertexZone) EXPECT_GT(p, pa);
+    if (st.zone == kDP) EXPECT_LE(p, pa);
+    const double h = 1e-4 * st.E.cwiseAbs().maxCoeff();
+    Mat4 fd;
+    for (int j = 0; j < 4; ++j) {
+      Voigt ep = st.E, em = st.E;
+      ep[j] += h;
+      em[j] -= h;
+      const MaterialPointOutput op = m.update(sn, ep), om = m.update(sn, em);
+      ASSERT_EQ(op.state[kZone], st.zone) << "FD stencil left the regime";
+      ASSERT_EQ(om.state[kZone], st.zone) << "FD stencil left the regime";
+      fd.col(j) = (op.S - om.S) / (2 * h);
+    }
+    const double scale = base.tangent.cwiseAbs().maxCoeff();
+    const double err = (fd - base.tangent).cwiseAbs().maxCoeff() / scale;
+    fmt::print("[low p  {:20s}] p {:.3e} q {:.3e} MPa, max |tangent| {:.3e} MPa, rel. error {:.2e}\n",
+               st.name, p, q, scale, err);
+    EXPECT_LE(err, 1e-6);
+  }
+}
+
+// The response is continuous where the DP return (p_t <= p_a, deviatoric flow) hands over to the
+// vertex return (p_t > p_a): at p_t = p_a both give p = p_a, q = b2 - b1 p_a. Scanned in 400
+// volumetric steps across p_a at a fixed, large shear (q_t = 1e4 b2). Between two neighbouring
+// points the stress may change by no more than the DP branch allows, |dp| = K |d eps_v| and
+// |dq| = b1 |dp| (the vertex branch is softer), so |dS| <= (1 + b1) K |d eps_v| up to the
+// direction of dev S (fixed: the shear is the same). A jump would exceed it by orders of magnitude
+// (the stress scale b2 is 440 K |d eps_v|, i.e. 140 times the bound).
+TEST(PowderCap, ContinuousAcrossTheVertexBoundary) {
+  Model m(cuadro_47_loose());
+  const StateVec sn = m.state(iso(0));
+  const double K = m.prm.bulk_modulus(), G = m.prm.shear_modulus();
+  const double pa = (1 - 0.9) * m.prm.b2 / m.prm.b1;
+  const double g = 1e4 * m.prm.b2 / (std::sqrt(2.0) * G);  // engineering shear strain
+  const double de = 0.05 * pa / K;                          // p_t steps of pa / 20
+  int dp = 0, vertex = 0;
+  Voigt prev = Voigt::Zero();
+  for (int k = 0; k < 400; ++k) {
+    // p_t from -10 p_a to +10 p_a, half a step off p_a (no point within round-off of the switch)
+    const double ev = (-10 * pa + (k + 0.5) * 0.05 * pa) / K;
+    const Voigt E(ev / 3, ev / 3, ev / 3, g);
+    const MaterialPointOutput o = m.update(sn, E);
+    const int zone = static_cast<int>(o.state[kZone]);
+    ASSERT_TRUE(zone == kDP || zone == kVertexZone) << "k = " << k;
+    (zone == kDP ? dp : vertex)++;
+    const double pt = K * ev;
+    EXPECT_EQ(zone, pt <= pa ? kDP : kVertexZone) << "p_t = " << pt;
+    if (k > 0) {
+      const double jump = (o.S - prev).cwiseAbs().maxCoeff();
+      EXPECT_LE(jump, (1 + m.prm.b1) * K * de) << "p_t = " << pt;
+    }
+    prev = o.S;
+  }
+  EXPECT_GT(dp, 100);
+  EXPECT_GT(vertex, 100);
 }
 
 }  // namespace
