@@ -314,6 +314,14 @@ struct FanMesh {
   std::vector<double> field{0, 0, 1, 1, 1};
 };
 
+// The fan is centred in the left 80 % of the picture: a point straight above the centre node
+// lies well inside the top triangle (world |x| < y), whose colour is the top of the map.
+Pixel top_triangle_pixel(cairo_surface_t* s, const PngOptions& opt) {
+  const int cx = static_cast<int>(0.4 * opt.width);
+  const int cy = opt.height / 2 - static_cast<int>(0.25 * std::min(0.4 * opt.width, 0.5 * opt.height));
+  return pixel_at(s, cx, cy);
+}
+
 }  // namespace
 
 TEST(FieldPng, WritesImageWithExpectedColours) {
@@ -338,11 +346,7 @@ TEST(FieldPng, WritesImageWithExpectedColours) {
   EXPECT_EQ(cairo_image_surface_get_width(img), 640);
   EXPECT_EQ(cairo_image_surface_get_height(img), 480);
 
-  // The body is centred in the left 80 %: a point straight above the centre node lies well
-  // inside the top triangle (world |x| < y).
-  const int cx = static_cast<int>(0.4 * opt.width);
-  const int cy = opt.height / 2 - static_cast<int>(0.25 * std::min(0.4 * opt.width, 0.5 * opt.height));
-  const Pixel p = pixel_at(img, cx, cy);
+  const Pixel p = top_triangle_pixel(img, opt);
   EXPECT_NEAR(p.r, 253, 3);
   EXPECT_NEAR(p.g, 231, 3);
   EXPECT_NEAR(p.b, 37, 3);
@@ -371,9 +375,7 @@ TEST(FieldPng, DistantFreeParticleDoesNotShrinkTheView) {
   write_field_png(path, m.points, m.triangles, m.field, {5}, opt);
   cairo_surface_t* img = cairo_image_surface_create_from_png(path.c_str());
   ASSERT_EQ(cairo_surface_status(img), CAIRO_STATUS_SUCCESS);
-  const int cx = static_cast<int>(0.4 * opt.width);
-  const int cy = opt.height / 2 - static_cast<int>(0.25 * std::min(0.4 * opt.width, 0.5 * opt.height));
-  const Pixel p = pixel_at(img, cx, cy);
+  const Pixel p = top_triangle_pixel(img, opt);
   EXPECT_NEAR(p.r, 253, 3);
   EXPECT_NEAR(p.g, 231, 3);
   EXPECT_NEAR(p.b, 37, 3);

@@ -2,6 +2,7 @@
 // next to their references (build/validation/<case>/results.csv), and print them.
 #pragma once
 #include "pfem/driver/run_driver.hpp"
+#include "pfem/io/curve_plot.hpp"
 #include "pfem/io/case.hpp"
 #include "pfem/solver/simulation.hpp"
 
@@ -12,7 +13,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
+#include <vector>
 
 namespace pfem::validation {
 
@@ -23,6 +26,19 @@ inline std::filesystem::path output_dir() {
 }
 
 inline CaseConfig case_from_json(const nlohmann::json& j) { return parse_case(j, "inline"); }
+
+// A run's history.csv as columns of numbers by name (empty or "nan" cells read as NaN).
+inline std::map<std::string, std::vector<double>> history_columns(
+    const std::filesystem::path& file) {
+  const CsvTable table = read_csv_table(file.string());
+  std::map<std::string, std::vector<double>> cols;
+  for (std::size_t k = 0; k < table.columns.size(); ++k) {
+    std::vector<double>& c = cols[table.columns[k]];
+    for (const auto& row : table.rows)
+      c.push_back(row[k].empty() ? std::nan("") : std::stod(row[k]));
+  }
+  return cols;
+}
 
 // A geometry's "spacing_field" object (docs/case-file.md, Graded spacing): spacing h_min along
 // the segment (x0, y0)-(x1, y1), s = h_min + growth * distance away from it, capped at h_max.

@@ -24,35 +24,11 @@
 #include "pfem/io/case.hpp"
 #include "validation_support.hpp"
 
-#include <fstream>
-#include <map>
-#include <sstream>
 
 using namespace pfem;
 using pfem::validation::ResultTable;
 
 namespace {
-
-// history.csv as columns by name.
-std::map<std::string, std::vector<double>> read_history(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  {
-    std::stringstream ss(line);
-    std::string s;
-    while (std::getline(ss, s, ',')) names.push_back(s);
-  }
-  std::map<std::string, std::vector<double>> cols;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string s;
-    for (std::size_t k = 0; k < names.size() && std::getline(ss, s, ','); ++k)
-      cols[names[k]].push_back(std::stod(s));
-  }
-  return cols;
-}
 
 double at_time(const std::vector<double>& t, const std::vector<double>& v, double when) {
   for (std::size_t i = 0; i < t.size(); ++i)
@@ -76,7 +52,7 @@ TEST(Validation, DieFilling) {
   pfem::validation::print_run_summary("die_filling_coarse", 0, r, r.wall_time);
   ASSERT_TRUE(r.completed) << r.message;
 
-  const auto h = read_history(out / "history.csv");
+  const auto h = pfem::validation::history_columns(out / "history.csv");
   const auto& t = h.at("time");
   const auto& fill = h.at("die_fill_ratio");
   const auto& die_mf = h.at("die_mass_fraction");

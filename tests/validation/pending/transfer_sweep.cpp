@@ -67,29 +67,6 @@ struct CaseResult {
   double chamber_volume = 0;           // mm^3 (the region's `volume`)
 };
 
-// history.csv: header and rows of numbers.
-std::vector<std::map<std::string, double>> read_history(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  std::string line;
-  std::vector<std::string> cols;
-  std::vector<std::map<std::string, double>> rows;
-  if (!std::getline(in, line)) return rows;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cols.push_back(c);
-  }
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string v;
-    std::map<std::string, double> row;
-    for (std::size_t k = 0; k < cols.size() && std::getline(ss, v, ','); ++k)
-      row[cols[k]] = v.empty() ? std::nan("") : std::stod(v);
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
 CaseResult run_case(const SweepCase& sc) {
   CaseResult res;
   res.label = sc.label;
@@ -111,13 +88,14 @@ CaseResult run_case(const SweepCase& sc) {
   res.completed = r.completed, res.message = r.message;
   res.increments = r.increments, res.cutbacks = r.cutbacks, res.final_time = r.final_time;
   res.mass0 = r.initial_mass, res.mass1 = r.final_mass;
-  const auto rows = read_history(dir / "history.csv");
-  if (!rows.empty()) res.last = rows.back();
-  if (!rows.empty()) res.chamber_mass0 = rows.front().at("chamber_mass");
-  for (const auto& row : rows) {
-    res.max_density = std::max(res.max_density, row.at("chamber_mean_density"));
-    res.max_leaked = std::max(res.max_leaked, row.at("leaked_mass"));
+  if (!std::filesystem::exists(dir / "history.csv")) return res;
+  const auto h = validation::history_columns(dir / "history.csv");
+  if (!h.at("time").empty()) {
+    for (const auto& [name, values] : h) res.last[name] = values.back();
+    res.chamber_mass0 = h.at("chamber_mass").front();
   }
+  for (double d : h.at("chamber_mean_density")) res.max_density = std::max(res.max_density, d);
+  for (double m : h.at("leaked_mass")) res.max_leaked = std::max(res.max_leaked, m);
   return res;
 }
 
