@@ -43,10 +43,16 @@ ContactPairConfig pair_with(const std::string& law) {
   return c;
 }
 
+// frozen: evaluate every response with that state frozen (newton.contact_freeze_after).
 void expect_tangent_matches_fd(const InterfaceElement& el, const ContactPairConfig& pair,
-                               const Vec6& du, double sigma_t_n, const char* what) {
+                               const Vec6& du, double sigma_t_n, const char* what,
+                               ContactMode frozen = ContactMode::kUnset) {
   const double dt = 0.1, eta = 0.6;
-  const InterfaceResponse r = interface_response(el, pair, du, dt, sigma_t_n, eta);
+  auto response = [&](const Vec6& d) {
+    ContactMode mode = frozen;
+    return interface_response(el, pair, d, dt, sigma_t_n, eta, &mode, true);
+  };
+  const InterfaceResponse r = response(du);
   ASSERT_TRUE(r.active) << what;
   Mat6 fd;
   const double h = 1e-8;
@@ -54,9 +60,7 @@ void expect_tangent_matches_fd(const InterfaceElement& el, const ContactPairConf
     Vec6 up = du, um = du;
     up[k] += h;
     um[k] -= h;
-    fd.col(k) = (interface_response(el, pair, up, dt, sigma_t_n, eta).force -
-                 interface_response(el, pair, um, dt, sigma_t_n, eta).force) /
-                (2 * h);
+    fd.col(k) = (response(up).force - response(um).force) / (2 * h);
   }
   EXPECT_LT((r.tangent - fd).norm(), 1e-6 * r.tangent.norm()) << what;
 }
@@ -133,6 +137,55 @@ TEST(InterfaceKernel, TangentsMatchFiniteDifferences) {
   Vec6 back = du;
   back[0] = -0.01;
   expect_tangent_matches_fd(el, pair_with("norton_hoff"), back, 0.0, "norton-hoff -");
+}
+
+// Frozen contact states (newton.contact_freeze_after): the element reports the state its laws
+// choose, keeps a frozen one whatever du does, and measures the force the frozen state adds.
+TEST(InterfaceKernel, FrozenStatesAreKeptAndTheirForceErrorMeasured) {
+  const Vec2 q1(0.0, 0.0), q2(1.2, 0.1), p(0.5, -0.02);
+  const InterfaceElement el = make_element(p, q1, q2);
+  ContactPairConfig pair = pair_with("coulomb");
+  pair.tangent_penalty = 1e6;  // slips for the increments below
+  Vec6 du;
+  du << 0.01, 0.1, -0.002, 0.001, 0.003, -0.002;  // penetrating, sliding one way
+  Vec6 back = du;
+  back[0] = -0.01;                                  // sliding the other way
+  ContactMode mode = ContactMode::kUnset;
+  double extra = -1;
+  const InterfaceResponse fwd = interface_response(el, pair, du, 0.1, 0.0, 0.6, &mode, false, &extra);
+  ASSERT_TRUE(fwd.sliding);
+  const ContactMode forward_mode = mode;
+  EXPECT_TRUE(forward_mode == ContactMode::kSlipPlus || forward_mode == ContactMode::kSlipMinus);
+  EXPECT_EQ(extra, 0.0);  // not frozen: nothing added
+  // Unfrozen, the reversed motion flips the slip direction.
+  const InterfaceResponse own_back = interface_response(el, pair, back, 0.1, 0.0, 0.6, &mode);
+  EXPECT_NE(mode, forward_mode);
+  EXPECT_LT(own_back.sigma_t * fwd.sigma_t, 0.0);
+  // Frozen in the forward state, it keeps that friction direction, and the force it adds to the
+  // law's own is exactly the difference of the two tangential forces.
+  mode = forward_mode;
+  const InterfaceResponse frozen = interface_response(el, pair, back, 0.1, 0.0, 0.6, &mode, true, &extra);
+  EXPECT_EQ(mode, forward_mode);
+  EXPECT_GT(frozen.sigma_t * fwd.sigma_t, 0.0);
+  EXPECT_NEAR(std::abs(frozen.sigma_t), 0.3 * std::abs(frozen.sigma_n), 1e-12);
+  EXPECT_NEAR(extra, (frozen.force - own_back.force).norm(), 1e-12 * frozen.force.norm());
+  EXPECT_GT(extra, 0.0);
+  // The frozen state's tangent is the exact derivative of the frozen force.
+  expect_tangent_matches_fd(el, pair, back, 0.0, "frozen slip", forward_mode);
+  // Frozen open: no force even when penetrating; frozen closed: the penalty acts on an open gap.
+  mode = ContactMode::kOpen;
+  const InterfaceResponse held_open = interface_response(el, pair, du, 0.1, 0.0, 0.6, &mode, true, &extra);
+  EXPECT_FALSE(held_open.active);
+  EXPECT_EQ(held_open.force.norm(), 0.0);
+  EXPECT_NEAR(extra, fwd.force.norm(), 1e-12 * fwd.force.norm());
+  Vec6 apart = Vec6::Zero();
+  apart[1] = -0.1;  // p moves away from the base: the gap opens
+  ASSERT_FALSE(interface_response(el, pair, apart, 0.1, 0.0, 0.6).active);
+  mode = ContactMode::kStick;
+  const InterfaceResponse held_closed = interface_response(el, pair, apart, 0.1, 0.0, 0.6, &mode, true, &extra);
+  EXPECT_TRUE(held_closed.active);
+  EXPECT_GT(held_closed.sigma_n, 0.0);  // tension: the error the acceptance test bounds
+  EXPECT_NEAR(extra, held_closed.force.norm(), 1e-12 * held_closed.force.norm());
 }
 
 // The regime of the wall-friction cylinder (validation.cylinder_compaction): alpha = 0, a small

@@ -176,7 +176,7 @@ TEST(StateTransfer, CategoricalComponentsAreCopiedNotAveraged) {
   const std::vector<Triangle> tris = {{0, 1, 2}, {0, 2, 3}};
   const std::vector<double> w = {0.3, 0.7};
   const int k = kInternalOffset + 1;  // a code slot
-  const CategoricalMasks masks = {uint16_t(1u << k), uint16_t(1u << k)};
+  const CategoricalMasks masks = {uint32_t(1u << k), uint32_t(1u << k)};
   std::vector<StateVec> nodal(4, StateVec::Zero());
   const double codes[4] = {2, 2, 4, 1};
   for (int i = 0; i < 4; ++i) nodal[i][k] = codes[i], nodal[i][0] = codes[i];

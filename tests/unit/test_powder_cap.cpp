@@ -6,6 +6,7 @@
 #include "pfem/material/material.hpp"
 #include "pfem/material/powder_surfaces.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -55,7 +56,7 @@ struct Model {
   powder::PowderParameters prm;
   explicit Model(const json& j)
       : cfg(parse_material_config(j, "material")), mat(make_material(cfg)),
-        prm(powder::parse_powder_parameters(cfg, false)) {}
+        prm(powder::parse_powder_parameters(cfg, false, {"integration"})) {}
   StateVec state(const Voigt& stress) const {
     StateVec s = StateVec::Zero();
     s.segment<4>(kStressOffset) = stress;
@@ -63,11 +64,11 @@ struct Model {
     mat->initialise_state(s);
     return s;
   }
-  MaterialPointOutput update(const StateVec& sn, const Voigt& E) const {
+  MaterialPointOutput update(const StateVec& sn, const Voigt& E, double dt = 1) const {
     MaterialPointInput in;
     in.E = E;
     in.state_n = &sn;
-    in.dt = 1;
+    in.dt = dt;
     const Eigen::Matrix3d C = Eigen::Matrix3d::Identity() + 2 * powder::strain_tensor(E);
     in.J = std::sqrt(C.determinant());
     MaterialPointOutput out;
@@ -292,6 +293,15 @@ TEST(PowderCap, ParameterValidation) {
   j.erase("gamma");
   j["xi"] = 0.9;
   EXPECT_NO_THROW(Model{j});
+  // The integration scheme: a string, one of two.
+  j = cuadro_47();
+  j["integration"] = "explicit";
+  expect_input_error(j, "material.integration");
+  expect_input_error(j, "implicit, implex");
+  j["integration"] = 1;
+  expect_input_error(j, "material.integration");
+  j["integration"] = "implicit";
+  EXPECT_NO_THROW(Model{j});
 }
 
 // Random steps from random admissible states (both parameter sets): every return succeeds, the
@@ -473,6 +483,117 @@ TEST(PowderCap, ContinuousAcrossTheVertexBoundary) {
   }
   EXPECT_GT(dp, 100);
   EXPECT_GT(vertex, 100);
+}
+
+// ---------------------------------------------------------------- IMPL-EX ("integration": "implex")
+
+json cuadro_47_implex() {
+  json j = cuadro_47();
+  j["integration"] = "implex";
+  return j;
+}
+constexpr int kImplDelta = kInternalOffset + 10;
+
+// One strain-driven increment as the solver does it: the returned (explicit) stress becomes the
+// state's stress slot.
+StateVec advance(const Model& m, const StateVec& sn, const Voigt& E, double dt, Voigt* S = nullptr) {
+  const MaterialPointOutput o = m.update(sn, E, dt);
+  StateVec s = o.state;
+  s.segment<4>(kStressOffset) = o.S;
+  if (S) *S = o.S;
+  return s;
+}
+
+// A strain path that visits the cap, the DP line and the vertex: oedometric compaction, then
+// shear at constant volume, then unloading in tension. Returns the step E of step k of n.
+Voigt path_step(int k, int n) {
+  const double t = double(k) / n;
+  if (t < 0.5) return Voigt(0, -0.2 / n, 0, 0);           // compaction, 10 % in half the steps
+  if (t < 0.8) return Voigt(0.02 / n, -0.02 / n, 0, 0.06 / n);  // isochoric shear
+  return Voigt(0.01 / n, 0.005 / n, 0, 0);                 // tensile unloading
+}
+
+// IMPL-EX keeps the implicit state untouched: under strain control its implicit part sees the
+// same trial stresses as the implicit model, so eta_bar, the zone sequence and the implicit
+// stress (stress slot + stored difference) coincide with the implicit integration exactly.
+TEST(PowderCapImplex, ImplicitStateIsTheImplicitIntegration) {
+  const Model imp(cuadro_47()), ex(cuadro_47_implex());
+  StateVec a = imp.state(iso(-1.0)), b = ex.state(iso(-1.0));
+  const int n = 80;
+  int plastic = 0;
+  for (int k = 0; k < n; ++k) {
+    const Voigt E = path_step(k, n);
+    a = advance(imp, a, E, 0.01);
+    b = advance(ex, b, E, 0.01);
+    const Voigt implicit_b = b.segment<4>(kStressOffset) + b.segment<4>(kImplDelta);
+    ASSERT_LE((implicit_b - a.segment<4>(kStressOffset)).cwiseAbs().maxCoeff(),
+              1e-9 * (1 + a.segment<4>(kStressOffset).cwiseAbs().maxCoeff()))
+        << "step " << k;
+    ASSERT_EQ(b[kZone], a[kZone]) << "step " << k;
+    ASSERT_NEAR(b[kEtaBar], a[kEtaBar], 1e-13) << "step " << k;
+    plastic += a[kZone] != kElastic;
+  }
+  EXPECT_GT(plastic, n / 2);  // the path is mostly plastic (cap, then DP)
+}
+
+// The explicit stress is linear in the step's strain with the returned tangent, which is
+// symmetric positive definite (what makes IMPL-EX robust), in every zone of the path.
+TEST(PowderCapImplex, StepIsLinearWithASymmetricPositiveTangent) {
+  const Model ex(cuadro_47_implex());
+  EXPECT_TRUE(ex.mat->symmetric_tangent());
+  EXPECT_EQ(ex.mat->internal_names().size(), 14u);
+  StateVec s = ex.state(iso(-1.0));
+  const int n = 60;
+  std::srand(7);
+  for (int k = 0; k < n; ++k) {
+    const Voigt E = path_step(k, n);
+    const MaterialPointOutput o0 = ex.update(s, Voigt::Zero(), 0.01);
+    const MaterialPointOutput o = ex.update(s, E, 0.01);
+    Voigt probe;
+    for (int i = 0; i < 4; ++i) probe[i] = (std::rand() / double(RAND_MAX) - 0.5) * 1e-3;
+    const MaterialPointOutput o2 = ex.update(s, probe, 0.01);
+    const double scale = o.tangent.cwiseAbs().maxCoeff();
+    EXPECT_LE((o.S - o0.S - o.tangent * E).cwiseAbs().maxCoeff(), 1e-9 * scale * E.norm() + 1e-12)
+        << "step " << k;
+    EXPECT_LE((o2.S - o0.S - o.tangent * probe).cwiseAbs().maxCoeff(),
+              1e-9 * scale * probe.norm() + 1e-12)
+        << "step " << k;
+    // Symmetric in the solver's sense: engineering shear strain, tensor shear stress.
+    EXPECT_LE((o.tangent - o.tangent.transpose()).cwiseAbs().maxCoeff(), 1e-12 * scale);
+    const Eigen::SelfAdjointEigenSolver<Mat4> eig(o.tangent);
+    EXPECT_GT(eig.eigenvalues().minCoeff(), 0) << "step " << k;
+    s = advance(ex, s, E, 0.01);
+  }
+}
+
+// Accuracy of the explicit stress. It lags the implicit one by the change of the multiplier
+// rates over one step. Where the strain path is smooth (inside the compaction and the shear legs)
+// the rates vary smoothly and the gap is O(dt^2); at the step just after the path turns a corner
+// (compaction -> shear) the rates jump and the gap is O(dt), which makes the scheme first order
+// overall (Oliver, Huespe & Cante 2008). The implicit state carries no error of its own (test
+// above), so the gap does not accumulate.
+TEST(PowderCapImplex, ExplicitStressLagsByOneStep) {
+  const Model ex(cuadro_47_implex());
+  struct Gaps { double smooth = 0, kink = 0; };
+  auto gaps = [&](int n) {
+    StateVec s = ex.state(iso(-1.0));
+    Gaps g;
+    for (int k = 0; k < n; ++k) {
+      s = advance(ex, s, path_step(k, n), 1.0 / n);
+      const double rel = s.segment<4>(kImplDelta).norm() / s.segment<4>(kStressOffset).norm();
+      if (k + 1 == n / 2 || k + 1 == (8 * n) / 10) g.smooth = std::max(g.smooth, rel);
+      if (k == n / 2) g.kink = rel;  // the first shear step
+    }
+    return g;
+  };
+  const Gaps g1 = gaps(100), g2 = gaps(200), g3 = gaps(400);
+  const std::string all = fmt::format("smooth {:.3e} {:.3e} {:.3e}, kink {:.3e} {:.3e} {:.3e}",
+                                      g1.smooth, g2.smooth, g3.smooth, g1.kink, g2.kink, g3.kink);
+  fmt::print("IMPL-EX gap (relative): {}\n", all);
+  EXPECT_LT(g1.smooth, 0.01) << all;  // well below 1 % at 100 steps
+  EXPECT_NEAR(std::log2(g2.smooth / g3.smooth), 2.0, 0.3) << all;
+  EXPECT_NEAR(std::log2(g2.kink / g3.kink), 1.0, 0.3) << all;
+  EXPECT_NEAR(std::log2(g1.kink / g2.kink), 1.0, 0.3) << all;
 }
 
 }  // namespace

@@ -72,9 +72,9 @@ double friction_ratio(double v) {
 }
 
 // The powder: powder_cap with the SPEC §6.2 parameters (names as docs/case-file.md).
-json powder_material();
+json powder_material(bool implex = false);
 
-json cylinder_case(bool wall_friction) {
+json cylinder_case(bool wall_friction, bool implex = false, int increments = kIncrements) {
   const double s = kSpacing;
   json pair_defaults = {{"normal_penalty", 1e5}, {"shrink_factor", 0.25}};
   json die_pair = {{"bodies", {"powder", "die"}}};
@@ -95,13 +95,13 @@ json cylinder_case(bool wall_friction) {
       // velocities keeps the wall friction of t_n. The frictionless run uses the same start.
       {"time",
        {{"scheme", "quasi_static"},
-        {"dt", kDuration / kIncrements},
+        {"dt", kDuration / increments},
         {"end_time", kDuration},
         {"predictor", "previous"}}},
       // The cap's corner/vertex tangents are soft and non-symmetric: without the line search the
       // full Newton step overshoots and inverts elements within the first increments.
       {"newton", {{"line_search", true}}},
-      {"materials", {{"powder", powder_material()}}},
+      {"materials", {{"powder", powder_material(implex)}}},
       {"bodies",
        {{{"name", "powder"},
          {"material", "powder"},
@@ -242,15 +242,17 @@ Stage sample(const Simulation& sim) {
 // the grid offset and ends the run with a step of dt/32 right after full steps. With the wall
 // friction such a sudden short step is hard for Newton (a step of dt/32 after full steps failed
 // at t = 30 s and took 14 iterations at t = 40 s; 3 iterations without friction).
-CompactionRun run_compaction(bool wall_friction) {
+CompactionRun run_compaction(bool wall_friction, bool implex = false,
+                             int increments = kIncrements) {
   const auto t0 = std::chrono::steady_clock::now();
-  const CaseConfig cfg = validation::case_from_json(cylinder_case(wall_friction));
+  const CaseConfig cfg =
+      validation::case_from_json(cylinder_case(wall_friction, implex, increments));
   Simulation sim(cfg, build_model(cfg));
   CompactionRun out;
   out.mass0 = sim.energies().mass;
   int cutbacks = 0;
-  const double dt = kDuration / kIncrements;
-  for (int k = 0; k < kIncrements; ++k) {
+  const double dt = kDuration / increments;
+  for (int k = 0; k < increments; ++k) {
     std::string message;
     if (!validation::advance_with_cutbacks(sim, dt, 0, cutbacks, message)) {
       out.message = message;
@@ -258,7 +260,7 @@ CompactionRun run_compaction(bool wall_friction) {
     }
     out.stages.push_back(sample(sim));
   }
-  out.completed = out.stages.size() == std::size_t(kIncrements);
+  out.completed = out.stages.size() == std::size_t(increments);
   out.mass_end = out.stages.empty() ? 0 : out.stages.back().mass;
   out.cutbacks = std::size_t(cutbacks);
   out.increments = sim.increment();
@@ -339,6 +341,51 @@ TEST(Validation, CylinderCompaction) {
   EXPECT_GT(min_ratio(r), 0.95) << "lower / upper punch force ratio";
   table.note("min lower / upper punch force ratio", min_ratio(r));
   table.note("final upper punch pressure [MPa]", r.stages.back().f_upper / (M_PI * kR * kR));
+}
+
+// The same frictionless calibration with the IMPL-EX integration of the cap model
+// ("integration": "implex"). The densities are kinematic (mass balance), so checks 1-3 are the
+// frictionless test's own, at 100 increments. The punch force is compared with the implicit run
+// of the same increments at every stage once the powder is on the cap (mean density >= 3.6
+// g/cm^3): the explicit stress lags the implicit one by the change of the multiplier rates over
+// a step, so the gap must shrink at least linearly with dt (IMPL-EX is first order; Oliver,
+// Huespe & Cante 2008). Asserted: halving dt twice (100 -> 200 -> 400 increments) reduces the
+// largest gap by a factor >= 1.7 each time (order >= 0.75), and the gap at 400 increments is
+// below 1 %. What 100 increments give is reported (2.6 %, at 5.2 g/cm^3).
+TEST(Validation, CylinderCompactionImplex) {
+  validation::ResultTable table("results_implex.csv");
+  const CompactionRun x = run_compaction(false, true);
+  table.note("implex: run time [s]", x.seconds);
+  ASSERT_TRUE(x.completed) << x.message;
+  check_mass_balance(table, x, "implex: ");
+  double worst_std = 0;
+  for (const Stage& s : x.stages) worst_std = std::max(worst_std, s.std_density);
+  EXPECT_TRUE(table.check_abs("implex: max std / mean of the particle density", worst_std, 0.0, 0.01));
+  EXPECT_GT(min_ratio(x), 0.95) << "lower / upper punch force ratio";
+  table.note("implex: min lower / upper punch force ratio", min_ratio(x));
+  double gap[3] = {0, 0, 0};
+  for (int level = 0; level < 3; ++level) {
+    const int n = kIncrements << level;
+    const CompactionRun r = run_compaction(false, false, n);
+    const CompactionRun e = level == 0 ? x : run_compaction(false, true, n);
+    ASSERT_TRUE(r.completed && e.completed) << r.message << e.message;
+    ASSERT_EQ(e.stages.size(), r.stages.size());
+    double at = 0;
+    for (std::size_t k = 0; k < e.stages.size(); ++k) {
+      if (r.stages[k].mean_density < 3.6) continue;
+      const double d = std::abs(e.stages[k].f_upper / r.stages[k].f_upper - 1);
+      if (d > gap[level]) gap[level] = d, at = r.stages[k].mean_density;
+    }
+    table.note(fmt::format("{} increments: max |F_upper implex / implicit - 1|", n), gap[level]);
+    table.note(fmt::format("{} increments: ... at mean density [g/cm^3]", n), at);
+    table.note(fmt::format("{} increments: final upper punch pressure, implex [MPa]", n),
+               e.stages.back().f_upper / (M_PI * kR * kR));
+    table.note(fmt::format("{} increments: final upper punch pressure, implicit [MPa]", n),
+               r.stages.back().f_upper / (M_PI * kR * kR));
+  }
+  EXPECT_GE(gap[0] / gap[1], 1.7) << gap[0] << " " << gap[1];
+  EXPECT_GE(gap[1] / gap[2], 1.7) << gap[1] << " " << gap[2];
+  EXPECT_TRUE(table.check_abs("400 increments: max |F_upper implex / implicit - 1|", gap[2], 0.0, 0.01));
 }
 
 // Check 5 (issue text: "with Norton-Hoff wall friction the ratio drops (report it)").
@@ -452,8 +499,8 @@ TEST(Validation, CylinderCompactionWallFriction) {
 }
 
 namespace {
-json powder_material() {
-  return {{"type", "powder_cap"},
+json powder_material(bool implex) {
+  json m = {{"type", "powder_cap"},
           {"density", kRho0},
           {"reference_density", 7.85},
           {"E", 20000.0},
@@ -465,5 +512,7 @@ json powder_material() {
           {"s2", 1.0},
           {"gamma", 0.9},
           {"xi", 0.9}};
+  if (implex) m["integration"] = "implex";
+  return m;
 }
 }  // namespace

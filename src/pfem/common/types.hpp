@@ -26,8 +26,8 @@ enum class AnalysisType { PlaneStrain, Axisymmetric };
 constexpr int kStressOffset = 0;
 constexpr int kDensityOffset = 4;
 constexpr int kInternalOffset = 5;
-constexpr int kNumInternal = 7;
-constexpr int kStateSize = kInternalOffset + kNumInternal;  // 12
+constexpr int kNumInternal = 14;
+constexpr int kStateSize = kInternalOffset + kNumInternal;  // 19
 using StateVec = Eigen::Matrix<double, kStateSize, 1>;
 
 inline Voigt stress_of(const StateVec& s) { return s.segment<4>(kStressOffset); }

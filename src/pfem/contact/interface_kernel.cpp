@@ -1,5 +1,7 @@
 #include "pfem/contact/interface_kernel.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 
 namespace pfem {
@@ -16,8 +18,10 @@ double norton_hoff_mu(const FrictionConfig& f, double speed, double eta, double*
 
 InterfaceResponse interface_response(const InterfaceElement& el, const ContactPairConfig& pair,
                                      const Vec6& du, double dt, double sigma_t_n,
-                                     double relative_density) {
+                                     double relative_density, ContactMode* mode, bool freeze,
+                                     double* frozen_force) {
   InterfaceResponse r;
+  const bool frozen = mode && freeze && *mode != ContactMode::kUnset;
   const double c[3] = {1.0, -(1.0 - el.xi), -el.xi};  // weights of p, q1, q2 in du_p - du_proj
   Vec6 bN, bT;
   for (int a = 0; a < 3; ++a) {
@@ -29,44 +33,64 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
   r.slip = 2 * el.hc * eps_t;
   // Open gap: no force, no stiffness (contact released). A closed gap (eps_N = 0 exactly, bodies
   // just touching) keeps its stiffness, so that touching bodies are held in a quasi-static run.
-  if (r.eps_n > 0) return r;
-  r.active = true;
-  const double KN = pair.normal_penalty;
-  r.sigma_n = KN * r.eps_n;
-  Vec6 dsigma_t = Vec6::Zero();  // d sigma_T / d du
-  const FrictionConfig& fr = pair.friction;
-  if (fr.law == "coulomb") {
-    const double trial = sigma_t_n + pair.tangent_penalty * eps_t;
-    const double limit = fr.mu * (-r.sigma_n);
-    if (std::abs(trial) <= limit) {
-      r.sigma_t = trial;  // stick (Cuadro 3.5)
-      dsigma_t = pair.tangent_penalty * bT;
-    } else {
-      const double s = trial > 0 ? 1.0 : -1.0;  // slip: opposes the sliding (Cuadro 3.6)
-      r.sigma_t = s * limit;
-      dsigma_t = -s * fr.mu * KN * bN;
+  // A frozen state keeps the element open or closed whatever the gap.
+  const bool open = frozen ? *mode == ContactMode::kOpen : r.eps_n > 0;
+  ContactMode chosen = ContactMode::kOpen;
+  if (!open) {
+    r.active = true;
+    chosen = ContactMode::kStick;
+    const double KN = pair.normal_penalty;
+    r.sigma_n = KN * r.eps_n;
+    Vec6 dsigma_t = Vec6::Zero();  // d sigma_T / d du
+    const FrictionConfig& fr = pair.friction;
+    if (fr.law == "coulomb") {
+      const double trial = sigma_t_n + pair.tangent_penalty * eps_t;
+      const double limit = fr.mu * std::max(0.0, -r.sigma_n);
+      chosen = std::abs(trial) <= limit ? ContactMode::kStick
+               : trial > 0              ? ContactMode::kSlipPlus
+                                        : ContactMode::kSlipMinus;
+      if (frozen && *mode != ContactMode::kOpen) chosen = *mode;
+      if (chosen == ContactMode::kStick) {
+        r.sigma_t = trial;  // stick (Cuadro 3.5)
+        dsigma_t = pair.tangent_penalty * bT;
+      } else {
+        // slip: opposes the sliding (Cuadro 3.6)
+        const double s = chosen == ContactMode::kSlipPlus ? 1.0 : -1.0;
+        r.sigma_t = s * limit;
+        dsigma_t = r.sigma_n < 0 ? Vec6(-s * fr.mu * KN * bN) : Vec6::Zero();
+        r.sliding = true;
+        r.symmetric = false;
+      }
+    } else if (fr.law == "norton_hoff") {
+      // P_T = -mu(v, eta) sign(v_T)|v_T|^alpha <P_N> with a regularised sign near v = 0.
+      const double v = r.slip / dt;
+      const double vr = fr.velocity_regularisation;
+      const double q = v * v + vr * vr;
+      const double g = v * std::pow(q, 0.5 * (fr.exponent - 1));  // ~ sign(v)|v|^alpha
+      const double dg_dv =
+          std::pow(q, 0.5 * (fr.exponent - 1)) * (1 + (fr.exponent - 1) * v * v / q);
+      double dmu = 0;
+      const double mu = norton_hoff_mu(fr, std::abs(v), relative_density, &dmu);
+      const double pn = -r.sigma_n;
+      r.sigma_t = mu * g * pn;
+      const double dv = 2 * el.hc / dt;  // dv/d(eps_t)
+      const double dsig_dv = (dmu * (v >= 0 ? 1.0 : -1.0) * g + mu * dg_dv) * pn;
+      dsigma_t = dsig_dv * dv * bT - mu * g * KN * bN;
       r.sliding = true;
       r.symmetric = false;
     }
-  } else if (fr.law == "norton_hoff") {
-    // P_T = -mu(v, eta) sign(v_T)|v_T|^alpha <P_N> with a regularised sign near v = 0.
-    const double v = r.slip / dt;
-    const double vr = fr.velocity_regularisation;
-    const double q = v * v + vr * vr;
-    const double g = v * std::pow(q, 0.5 * (fr.exponent - 1));  // ~ sign(v)|v|^alpha
-    const double dg_dv = std::pow(q, 0.5 * (fr.exponent - 1)) * (1 + (fr.exponent - 1) * v * v / q);
-    double dmu = 0;
-    const double mu = norton_hoff_mu(fr, std::abs(v), relative_density, &dmu);
-    const double pn = -r.sigma_n;
-    r.sigma_t = mu * g * pn;
-    const double dv = 2 * el.hc / dt;  // dv/d(eps_t)
-    const double dsig_dv = (dmu * (v >= 0 ? 1.0 : -1.0) * g + mu * dg_dv) * pn;
-    dsigma_t = dsig_dv * dv * bT - mu * g * KN * bN;
-    r.sliding = true;
-    r.symmetric = false;
+    r.force = el.weight * (r.sigma_n * bN + 2 * r.sigma_t * bT);
+    r.tangent = el.weight * (KN * bN * bN.transpose() + 2 * bT * dsigma_t.transpose());
   }
-  r.force = el.weight * (r.sigma_n * bN + 2 * r.sigma_t * bT);
-  r.tangent = el.weight * (KN * bN * bN.transpose() + 2 * bT * dsigma_t.transpose());
+  if (mode && !frozen) *mode = chosen;
+  if (frozen_force) {
+    *frozen_force = 0;
+    if (frozen) {
+      const InterfaceResponse own =
+          interface_response(el, pair, du, dt, sigma_t_n, relative_density);
+      *frozen_force = (r.force - own.force).norm();
+    }
+  }
   return r;
 }
 

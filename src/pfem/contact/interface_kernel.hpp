@@ -24,11 +24,22 @@ struct InterfaceResponse {
   bool symmetric = true;
 };
 
+// State of an interface element in one Newton iteration: open, or closed and sticking (also
+// "closed" for the other friction laws), or closed and slipping with the friction stress at
+// +limit / -limit (Coulomb).
+enum class ContactMode : int8_t { kUnset = 0, kOpen = 1, kStick = 2, kSlipPlus = 3, kSlipMinus = 4 };
+
 // du: increments of p, q1, q2. sigma_t_n: tangential stress carried from t_n (Coulomb stick
 // memory). relative_density: eta of the powder at the contact (Norton-Hoff kappa(eta)).
+// mode (optional): without freeze, or while unset, it receives the state the element's laws
+// choose from this du; with freeze and a set mode the element keeps that state whatever the gap
+// and the trial friction stress (the Newton loop freezes the states when they cycle,
+// simulation.cpp). frozen_force: |f - f_own|, the force the frozen state adds to the one the
+// laws would give (0 when not frozen).
 InterfaceResponse interface_response(const InterfaceElement& el, const ContactPairConfig& pair,
                                      const Vec6& du, double dt, double sigma_t_n,
-                                     double relative_density);
+                                     double relative_density, ContactMode* mode = nullptr,
+                                     bool freeze = false, double* frozen_force = nullptr);
 
 // Norton-Hoff friction coefficient mu(v, eta) = nu(|v|) kappa(eta) and d mu / d|v|.
 double norton_hoff_mu(const FrictionConfig& f, double speed, double eta, double* dmu_dspeed);

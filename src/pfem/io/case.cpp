@@ -245,6 +245,9 @@ void parse_newton(Node n, NewtonConfig& s) {
   s.penetration_tolerance = n.number_or("penetration_tolerance", 1e-3, gt(0));
   s.linear_solver = n.choice_or("linear_solver", "auto", {"auto", "cholmod", "umfpack"});
   s.line_search = n.flag_or("line_search", false);
+  s.contact_freeze_after =
+      static_cast<int>(n.integer_or("contact_freeze_after", 0, 0, 100000));
+  s.trace = n.flag_or("trace", false);
   n.finish();
 }
 

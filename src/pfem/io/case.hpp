@@ -150,6 +150,14 @@ struct NewtonConfig {
   // Backtracking line search (halve a correction that raises the residual or inverts an
   // element). Off by default: with contact-set changes a rising residual is normal Newton.
   bool line_search = false;
+  // Iterations after which the open / stick / slip states of the interface elements are frozen
+  // (0: never). A state that flips back and forth between iterations (the slip direction at a
+  // nearly sticking contact, a gap at zero) makes Newton cycle; frozen, the step converges, and
+  // it is accepted only if the frozen states add no more than sqrt(residual_tolerance) (relative)
+  // to the residual the contact laws themselves give.
+  int contact_freeze_after = 0;
+  // Print one line per Newton iteration to stderr (residual, correction, contact state).
+  bool trace = false;
 };
 
 struct RemeshConfig {

@@ -35,6 +35,17 @@
 //   one scalar equation in the multiplier (closed form on the DP line), solved by a safeguarded
 //   Newton method; the consistent tangent follows from implicit differentiation of that scalar
 //   equation with respect to (p_trial, q_trial).
+// - IMPL-EX option ("integration": "implex"; Oliver, Huespe & Cante 2008, the scheme the flow
+//   model uses, SPEC §6.2). The implicit return above still gives the true state (eta_bar,
+//   multipliers, zone, stress), but the stress handed to equilibrium is explicit: the last
+//   increment's multiplier RATES, extrapolated over the new dt, applied to this step's trial
+//   stress. Every return above has the form dev S = dev S_tr / (1 + 2G x_dp + 4G x_cap) and
+//   p = (p_tr + 3K x_a p_a) / (1 + K s2^2 x_cap + 3K x_a) (x_a = x_dp in the vertex zone, else 0),
+//   so with the multipliers frozen the explicit stress is linear in E with the constant isotropic
+//   tangent 2G~ Idev + K~ 1(x)1 (G~ = G/(1 + r_dev dt), K~ = K/(1 + (r_cap + r_apex) dt)),
+//   which is symmetric positive definite: the material never stalls the global Newton loop. The
+//   implicit stress is stored as its difference from the explicit one (as in the flow model),
+//   so the error is O(dt) per step and does not accumulate.
 #include "pfem/material/powder_cap.hpp"
 
 #include "pfem/material/powder_surfaces.hpp"
@@ -58,7 +69,13 @@ thread_local std::vector<double>* newton_trace = nullptr;
 namespace {
 
 // Internal slots (state[kInternalOffset + k]).
-enum Slot { kEtaBar = 0, kEtaP = 1, kDLambdaDP = 2, kDLambdaCap = 3, kZone = 4, kS1 = 5, kIter = 6 };
+enum Slot {
+  kEtaBar = 0, kEtaP = 1, kDLambdaDP = 2, kDLambdaCap = 3, kZone = 4, kS1 = 5, kIter = 6,
+  // IMPL-EX only: dimensionless multiplier rates of the last increment (1/s) and the implicit
+  // minus explicit stress (Voigt, 4 slots).
+  kRateDev = 7, kRateCap = 8, kRateApex = 9, kImplDelta = 10
+};
+static_assert(kImplDelta + 4 <= kNumInternal, "powder_cap needs 14 internal slots");
 enum Zone { kElastic = 0, kDP = 1, kApex = 2, kCap = 3, kCorner = 4 };
 
 using powder::PowderParameters;
@@ -76,7 +93,7 @@ struct Return2D {
 
 class PowderCap final : public Material {
  public:
-  explicit PowderCap(const PowderParameters& prm) : P_(prm) {
+  PowderCap(const PowderParameters& prm, bool implex) : P_(prm), implex_(implex) {
     G_ = prm.shear_modulus();
     K_ = prm.bulk_modulus();
     C_ = powder::isotropic_tangent(K_, G_);
@@ -87,9 +104,15 @@ class PowderCap final : public Material {
     poisson = prm.nu;
   }
   std::string type() const override { return "powder_cap"; }
-  bool symmetric_tangent() const override { return false; }
+  // The IMPL-EX tangent is isotropic (symmetric); the consistent one of the implicit return is not.
+  bool symmetric_tangent() const override { return implex_; }
   std::vector<std::string> internal_names() const override {
-    return {"eta_bar", "eta_p", "dlambda_dp", "dlambda_cap", "zone", "s1", "local_iterations"};
+    std::vector<std::string> names = {"eta_bar", "eta_p", "dlambda_dp", "dlambda_cap",
+                                      "zone",    "s1",    "local_iterations"};
+    if (implex_)
+      names.insert(names.end(), {"rate_dev", "rate_cap", "rate_apex", "impl_dsxx", "impl_dsyy",
+                                 "impl_dszz", "impl_dsxy"});
+    return names;
   }
   std::vector<int> categorical_internals() const override { return {kZone}; }
   void initialise_state(StateVec& state) const override {
@@ -100,7 +123,7 @@ class PowderCap final : public Material {
     state[kInternalOffset + kS1] = s1_of(eta);
   }
   double strain_energy_density(const StateVec& state) const override {
-    const Voigt s = stress_of(state);
+    const Voigt s = implicit_stress(state);
     const double p = (s[0] + s[1] + s[2]) / 3;
     const double q2 = sq(s[0] - p) + sq(s[1] - p) + sq(s[2] - p) + 2 * sq(s[3]);
     return p * p / (2 * K_) + q2 / (4 * G_);
@@ -110,6 +133,13 @@ class PowderCap final : public Material {
   double s1_of(double eta_bar) const { return P_.s1(eta_bar); }
 
  private:
+  // The stress the return mapping starts from: the stored (explicit) stress plus, with IMPL-EX,
+  // the stored implicit-minus-explicit difference.
+  Voigt implicit_stress(const StateVec& s) const {
+    Voigt v = stress_of(s);
+    if (implex_) v += s.segment<4>(kInternalOffset + kImplDelta);
+    return v;
+  }
   static double sq(double x) { return x * x; }
   Return2D return_map(double pt, double qt, double eta_bar_n, double eta_p_n) const;
   void cap_return(double pt, double qt, double eta_bar_n, double eta_p_n, Return2D& r) const;
@@ -119,6 +149,7 @@ class PowderCap final : public Material {
   void intersection(double s1, double& pb, double& dpb_ds1) const;
 
   PowderParameters P_;
+  bool implex_ = false;
   Mat4 C_;
   double G_ = 0, K_ = 0, h_ = 0, pa_ = 0;
 };
@@ -385,7 +416,7 @@ void PowderCap::update(const MaterialPointInput& in, MaterialPointOutput& out) c
   // eta_p <= eta_bar by definition; an average of states (mesh transfer) keeps it, round-off may
   // not, and eta_p above eta_bar would make s1 jump at the first plastic step.
   eta_p_n = std::min(eta_p_n, eta_bar_n);
-  const Voigt trial = stress_of(sn) + C_ * in.E;
+  const Voigt trial = implicit_stress(sn) + C_ * in.E;
   const double pt = (trial[0] + trial[1] + trial[2]) / 3;
   Voigt st = trial;
   for (int i = 0; i < 3; ++i) st[i] -= pt;
@@ -395,7 +426,28 @@ void PowderCap::update(const MaterialPointInput& in, MaterialPointOutput& out) c
 
   const Voigt one(1, 1, 1, 0);
   out.S = r.p * one + r.alpha * st;
-  if (r.zone == kElastic) {
+  auto slot = [&](int k) -> double& { return out.state[kInternalOffset + k]; };
+  if (implex_) {
+    // Explicit stress from the extrapolated rates (see the header), its constant tangent, and
+    // the new rates from this increment's implicit multipliers.
+    const double dt = in.dt > 0 ? in.dt : 1.0;
+    const double r_dev = sn[kInternalOffset + kRateDev], r_cap = sn[kInternalOffset + kRateCap],
+                 r_apex = sn[kInternalOffset + kRateApex];
+    const double a = 1 / (1 + std::max(0.0, r_dev) * dt);
+    const double b = 1 / (1 + std::max(0.0, r_cap + r_apex) * dt);
+    const double p_ex = (pt + std::max(0.0, r_apex) * dt * pa_) * b;
+    const Voigt S_implicit = out.S;
+    out.S = p_ex * one + a * st;
+    Mat4 Cdev = Mat4::Zero();
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) Cdev(i, j) = 2 * G_ * ((i == j ? 1.0 : 0.0) - 1.0 / 3);
+    Cdev(3, 3) = G_;
+    out.tangent = (K_ * b) * one * one.transpose() + a * Cdev;
+    slot(kRateDev) = (2 * G_ * r.dl_dp + 4 * G_ * r.dl_cap) / dt;
+    slot(kRateCap) = K_ * P_.s2 * P_.s2 * r.dl_cap / dt;
+    slot(kRateApex) = r.zone == kApex ? 3 * K_ * r.dl_dp / dt : 0.0;
+    out.state.segment<4>(kInternalOffset + kImplDelta) = S_implicit - out.S;
+  } else if (r.zone == kElastic) {
     out.tangent = C_;
   } else {
     // dS = dp 1 + alpha d(dev S_tr) + dev S_tr d alpha with dp_tr = K 1.dE and
@@ -411,7 +463,6 @@ void PowderCap::update(const MaterialPointInput& in, MaterialPointOutput& out) c
     out.tangent = one * (r.dp_dpt * dpt + r.dp_dqt * dqt) + r.alpha * Cdev +
                   st * (r.da_dpt * dpt + r.da_dqt * dqt);
   }
-  auto slot = [&](int k) -> double& { return out.state[kInternalOffset + k]; };
   slot(kEtaBar) = r.eta_bar;
   slot(kEtaP) = r.eta_p;
   slot(kDLambdaDP) = r.dl_dp;
@@ -428,7 +479,21 @@ std::unique_ptr<Material> make_powder_cap(const MaterialConfig& config) {
   // powder models. regularisation = false: gamma is optional (default 0.9) and used here for the
   // vertex potential; xi is accepted for compatibility with powder_flow and has no effect (the
   // corner is returned to exactly).
-  return std::make_unique<PowderCap>(powder::parse_powder_parameters(config, false));
+  const PowderParameters prm = powder::parse_powder_parameters(config, false, {"integration"});
+  bool implex = false;
+  if (config.extra.is_object() && config.extra.contains("integration")) {
+    const auto& v = config.extra["integration"];
+    const std::string at = config.json_path + ".integration";
+    if (!v.is_string())
+      throw InputError(fmt::format("{}: expected \"implicit\" or \"implex\", got {}", at, v.dump()));
+    const std::string mode = v.get<std::string>();
+    if (mode == "implex")
+      implex = true;
+    else if (mode != "implicit")
+      throw InputError(
+          fmt::format("{}: unknown integration '{}' (allowed: implicit, implex)", at, mode));
+  }
+  return std::make_unique<PowderCap>(prm, implex);
 }
 
 }  // namespace pfem

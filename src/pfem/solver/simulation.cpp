@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -522,6 +523,9 @@ StepReport Simulation::advance(double dt) {
   interface_eps_.assign(ni, 0.0);
   interface_eps_prev_.assign(ni, 0.0);
   interface_sigma_t_new_.assign(ni, 0.0);
+  // Contact states (open / stick / slip) of the last iteration; frozen after
+  // newton.contact_freeze_after iterations.
+  std::vector<ContactMode> contact_mode(ni, ContactMode::kUnset);
   interface_sigma_n_.assign(ni, 0.0);
   interface_force_.assign(ni, Vec6::Zero());
   LinearSolver& solver = solver_;
@@ -564,6 +568,9 @@ StepReport Simulation::advance(double dt) {
   for (int it = 1; it <= config_.newton.max_iterations + 1; ++it) {
     t_asm = Clock::now();
     const bool linearised = linearise_first && it == 1;
+    const bool freeze_contacts = config_.newton.contact_freeze_after > 0 &&
+                                 it > config_.newton.contact_freeze_after;
+    double frozen_force2 = 0;  // squared force the frozen contact states add to the laws' own
     for (std::size_t i = 0; i < n; ++i) du_eval[i] = linearised ? Vec2(du[i] - du_prescribed[i]) : du[i];
     std::fill(K.valuePtr(), K.valuePtr() + K.nonZeros(), 0.0);
     std::fill(fint.begin(), fint.end(), Vec2::Zero());
@@ -703,8 +710,11 @@ StepReport Simulation::advance(double dt) {
       const int32_t powder = model_.is_tool_node(el.p) ? el.q1 : el.p;
       const double rho_ref = model_.material_of_particle(powder).reference_density;
       const double eta = rho_ref > 0 ? P.state[powder][kDensityOffset] / rho_ref : 1.0;
-      const InterfaceResponse r = interface_response(el, model_.contacts[el.pair], due, dt,
-                                                     interface_sigma_t_[k], eta);
+      double frozen_force = 0;
+      const InterfaceResponse r =
+          interface_response(el, model_.contacts[el.pair], due, dt, interface_sigma_t_[k], eta,
+                             &contact_mode[k], freeze_contacts, &frozen_force);
+      frozen_force2 += frozen_force * frozen_force;
       interface_eps_[k] = r.eps_n;
       interface_sigma_t_new_[k] = r.sigma_t;
       interface_sigma_n_[k] = r.sigma_n;
@@ -774,6 +784,16 @@ StepReport Simulation::advance(double dt) {
       report.message = "non-finite residual";
       return report;
     }
+    if (config_.newton.trace)
+      std::fprintf(stderr,
+                   "newton: t = %.9g dt = %.3g it %d: residual %.3e correction %.3e contacts "
+                   "%zu active %zu sliding, penetration change %.3e%s\n",
+                   time_ + dt, dt, it, rel_res, report.displacement, cstats.active,
+                   cstats.sliding, pen_change_,
+                   freeze_contacts ? fmt::format(", contacts frozen (add {:.3e})",
+                                                 ref > 0 ? std::sqrt(frozen_force2) / ref : 0.0)
+                                         .c_str()
+                                   : "");
     const bool res_ok = rel_res <= config_.newton.residual_tolerance || res < 1e-300;
     const bool du_ok = it > 1 && report.displacement <= config_.newton.displacement_tolerance &&
                        rel_res <= std::sqrt(config_.newton.residual_tolerance);
@@ -782,7 +802,10 @@ StepReport Simulation::advance(double dt) {
     const bool roundoff = it > 1 && report.displacement <= 1e-13;
     // Third norm (Cuadros 3.9/3.12/3.14): the penetration must have settled, relative to h.
     const bool pen_ok = pen_change_ <= config_.newton.penetration_tolerance;
-    if (!linearised && (res_ok || du_ok || roundoff || dofs.n_free == 0) && pen_ok) {
+    // Frozen contact states: the step stands only if the laws' own residual is small too.
+    const bool frozen_ok =
+        std::sqrt(frozen_force2) <= std::sqrt(config_.newton.residual_tolerance) * ref;
+    if (!linearised && (res_ok || du_ok || roundoff || dofs.n_free == 0) && pen_ok && frozen_ok) {
       report.converged = true;
       break;
     }

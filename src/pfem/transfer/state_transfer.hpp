@@ -11,8 +11,8 @@ enum class SmoothingMode { Incremental, Total };
 
 // Per triangle, a bit mask over the StateVec components that hold codes (a material's
 // categorical_internals(), e.g. the active zone): they are copied, never averaged. Empty: none.
-using CategoricalMasks = std::vector<uint16_t>;
-static_assert(StateVec::SizeAtCompileTime <= 16, "CategoricalMasks has 16 bits per triangle");
+using CategoricalMasks = std::vector<uint32_t>;
+static_assert(StateVec::SizeAtCompileTime <= 32, "CategoricalMasks has 32 bits per triangle");
 
 // Nodes -> Gauss points of the new mesh with the new shape functions (eqs. 2.44-2.46);
 // one Gauss point at the centroid, N_a = 1/3.
