@@ -74,6 +74,29 @@ TEST(Simulation, UnconstrainedQuasiStaticBodyFailsCleanly) {
   EXPECT_NE(r.message.find("singular"), std::string::npos) << r.message;
 }
 
+// An edge load whose selection contains no boundary edge would apply nothing: an input error
+// naming the load; the same load on the top edge is accepted.
+TEST(Simulation, EdgeLoadOnNoBoundaryEdgeIsAnInputError) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["boundary_conditions"] = json::parse(R"([{"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"}])");
+  // Interior line y = 1.5 (no boundary edge), with the right end's corner particle only.
+  j["loads"] = json::parse(R"([{"type": "pressure", "select": {"box": [1.2, 1.2, 5.2, 1.8]},
+                                "value": 1.0}])");
+  j["bodies"][0]["geometry"]["fill"] = "regular";
+  const CaseConfig cfg = parse_case(j);
+  try {
+    Simulation sim(cfg, build_model(cfg));
+    FAIL() << "a load on no boundary edge was accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("loads[0].select"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("no such edge"), std::string::npos) << msg;
+  }
+  j["loads"][0]["select"] = json::parse(R"({"segment": [1, 3, 5, 3]})");
+  const CaseConfig ok = parse_case(j);
+  EXPECT_NO_THROW(Simulation(ok, build_model(ok)));
+}
+
 TEST(Simulation, ContactPartnersOverlappingAtStartAreAnInputError) {
   json j = block_case("plane_strain", "quasi_static");
   j["bodies"].push_back(json::parse(R"({"name": "top", "material": "m",

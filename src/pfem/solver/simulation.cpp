@@ -89,6 +89,20 @@ Simulation::Simulation(const CaseConfig& config, Model model)
         "near ({:.6g}, {:.6g})): contact partners must start apart or touching",
         pair.json_path, pair.a, pair.b, interface_overlaps_.size(), o.at.x(), o.at.y()));
   }
+  // A pressure or traction load acts on boundary edges whose two ends are both selected. A
+  // selection without such an edge (interior particles, a single corner, a line just off the
+  // boundary) would silently apply nothing.
+  for (const SurfaceLoad& load : model_.loads) {
+    if (load.type == "point_force") continue;
+    std::size_t edges = 0;
+    for (const Body& body : model_.bodies)
+      for (const auto& e : body.boundary_edges) edges += load.selected[e[0]] && load.selected[e[1]];
+    if (edges == 0)
+      throw InputError(fmt::format(
+          "{}.select: a '{}' load acts on boundary edges with both ends selected, and the {} "
+          "selected particle(s) form no such edge at t = 0, so the load would apply no force",
+          load.json_path, load.type, load.particles.size()));
+  }
 }
 
 std::vector<uint8_t> Simulation::fbar_elements(bool& any) const {
