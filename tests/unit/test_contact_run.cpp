@@ -385,6 +385,37 @@ TEST(ContactRun, SelfContactArmsAreNotWeldedByTheRemesher) {
 // 2. Release: while the punch presses, contact is active and carries the load predicted by
 // uniaxial plane-strain compression; once the punch is lifted there is no active element, no
 // contact force and no contact pressure anywhere, and the block carries no load (no adhesion).
+// Work of a tool (Simulation::tool_work, history.csv <tool>_work): a punch that starts touching
+// the block compresses it by delta = 0.004 mm in 10 steps. The force grows linearly with the
+// travel (elastic block in series with the penalty springs), so the trapezoidal rule is exact:
+// W = F delta / 2, and the block stores it as strain energy except the penalty's share
+// (p h_c / K_N = 1.1e-6 mm of the 0.004 mm, 0.03 %). Tolerance 0.5 %: geometric nonlinearity,
+// O(strain) = 0.2 %.
+TEST(ContactRun, ToolWorkEqualsTheStoredStrainEnergy) {
+  json j = block_punch_case();
+  // The face starts 1e-6 mm above the block (the work of the step in which contact begins is
+  // then exact to 1e-6 / 4e-4), with nodes between the block's (spacing 0.4 against 0.5).
+  j["tools"][0]["outline"] = json::parse("[[-1, 2.000001], [5, 2.000001], [5, 3], [-1, 3]]");
+  j["tools"][0]["spacing"] = 0.4;
+  const double delta = 0.004;
+  j["tools"][0]["motion"]["table"] = {{0.0, 0.0, 0.0}, {0.5, 0.0, -delta - 1e-6}};
+  j["time"]["end_time"] = 0.5;
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  ASSERT_EQ(sim.tool_work().size(), 1u);
+  EXPECT_EQ(sim.tool_work()[0], 0.0);
+  for (int k = 0; k < 10; ++k) {
+    const StepReport r = sim.advance(0.05);
+    ASSERT_TRUE(r.converged) << r.message;
+    const double u = (delta + 1e-6) * sim.time() / 0.5 - 1e-6;  // compression
+    const double F = -sim.tool_forces()[0].y();  // the punch pushes down
+    ASSERT_GT(F, 0.0);
+    const double W = sim.tool_work()[0];
+    EXPECT_NEAR(W, 0.5 * F * u, 5e-3 * W) << "t = " << sim.time();
+    EXPECT_NEAR(sim.energies().strain, W, 5e-3 * W) << "t = " << sim.time();
+  }
+}
+
 TEST(ContactRun, LiftedPunchReleasesTheBlockWithoutAdhesion) {
   const CaseConfig cfg = parse_case(block_punch_case());
   Simulation sim(cfg, build_model(cfg));

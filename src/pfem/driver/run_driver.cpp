@@ -112,6 +112,7 @@ class RunWriter {
       history_ << fmt::format(",bc{}_fx,bc{}_fy", k, k);
     for (const Tool& t : sim.model().tools)
       history_ << fmt::format(",{}_fx,{}_fy", t.name, t.name);
+    for (const Tool& t : sim.model().tools) history_ << fmt::format(",{}_work", t.name);
     for (const Probe& p : sim.model().probes) history_ << "," << p.name;
     history_ << regions_.csv_header() << "\n";
     summary_status("running", "", RunResult{}, sim);
@@ -131,6 +132,7 @@ class RunWriter {
                             c.max_penetration, c.max_penetration_ratio, c.overlaps);
     for (const Vec2& f : sim.reactions()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
     for (const Vec2& f : sim.tool_forces()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
+    for (double w : sim.tool_work()) history_ << fmt::format(",{:.10g}", w);
     for (const Probe& p : sim.model().probes)
       history_ << fmt::format(",{:.12g}", probe_value(sim, p));
     history_ << regions_.csv_values(sim.model(), sim.triangles(), sim.gauss_state()) << "\n";

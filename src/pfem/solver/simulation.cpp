@@ -73,6 +73,8 @@ Simulation::Simulation(const CaseConfig& config, Model model)
   last_external_.assign(n, Vec2::Zero());
   reactions_.assign(model_.dirichlet.size(), Vec2::Zero());
   tool_forces_.assign(model_.tools.size(), Vec2::Zero());
+  tool_work_.assign(model_.tools.size(), 0.0);
+  tool_node_force_.assign(n, Vec2::Zero());
   remesh();
   set_initial_masses();
   set_initial_acceleration();
@@ -913,7 +915,12 @@ StepReport Simulation::advance(double dt) {
   // Contact: tool resultants, converged interface stresses, nodal contact tractions.
   for (std::size_t k = 0; k < model_.tools.size(); ++k) {
     Vec2 f = Vec2::Zero();
-    for (int32_t i : model_.tools[k].nodes) f -= residual[i];
+    for (int32_t i : model_.tools[k].nodes) {
+      const Vec2 fi = -residual[i];
+      f += fi;
+      tool_work_[k] += 0.5 * (tool_node_force_[i] + fi).dot(du[i]);
+      tool_node_force_[i] = fi;
+    }
     tool_forces_[k] = f;
   }
   contact_stats_ = contact_trial_;

@@ -70,6 +70,9 @@ class Simulation {
   // increment (the force on the tool is its opposite), like the boundary-condition reactions
   // (N; axisymmetric: total over the circumference).
   const std::vector<Vec2>& tool_forces() const { return tool_forces_; }
+  // Work done since t = 0 by each tool on the bodies it touches, N mm: per tool node, the
+  // trapezoidal rule over each increment of the node's force on the bodies times its motion.
+  const std::vector<double>& tool_work() const { return tool_work_; }
   const std::vector<InterfaceElement>& interface_elements() const { return interface_; }
   const ContactStats& contact_stats() const { return contact_stats_; }
   std::size_t free_particle_count() const;
@@ -103,6 +106,8 @@ class Simulation {
   std::vector<Vec2> previous_increment_;
   std::vector<Vec2> reactions_;
   std::vector<Vec2> tool_forces_;
+  std::vector<double> tool_work_;
+  std::vector<Vec2> tool_node_force_;  // per particle (tool nodes only): force at t_n
   std::vector<InterfaceElement> interface_;
   std::vector<double> interface_sigma_t_;  // converged tangential stress per interface element
   ContactStats contact_stats_, contact_trial_;
