@@ -7,9 +7,10 @@
 The geometry is the reconstruction described in README.md: an axisymmetric ring R1..R4 whose
 top is the die cover (R1..R2, fixed) and the upper punch (R2..R4), and whose bottom is the
 two-level lower punch: raised level under R1..R2 and R3..R4, deep level (the boss, H_p high)
-under R2..R3. Dimensions Cuadro 4.4, kinematics Cuadro 4.5 (rigid tools; Cuadro 4.6's
-deformable-tool stages are listed for the variant not written yet). It also writes the reduced
-cases repro_*.json of README.md, "Status".
+under R2..R3. Dimensions Cuadro 4.4, kinematics Cuadro 4.5 (rigid tools). The deformable-tool
+variant (industrial_part_deformable*.json, README "Deformable tools") has the tools as linear
+elastic bodies (Cuadro 4.8) driven at their far faces with Cuadro 4.6's travels. It also writes
+the reduced cases repro_*.json of README.md, "Status".
 """
 import json
 import math
@@ -32,6 +33,7 @@ TIMES = [(0.25, 100), (1.16, 350), (0.25, 250)]
 
 FACETS = 3   # facets per rounded tool corner (see FILLET)
 MU = 0.1     # powder-tool Coulomb friction (README, Model)
+V_REG = 1.0  # mm/s: regularisation of the friction's sign(v) (README, Model)
 PRESTRESS = -2.0   # MPa, initial hydrostatic stress of the fill (README, numerical confinement)
 MAX_CUTBACKS = 14  # time.max_cutbacks: smallest step dt / 2^14
 
@@ -71,16 +73,31 @@ def corner_arcs(z_cover, z_raised, f):
             arc(R2 - f, z_cover + f, f, 0, -90))
 
 
-def profile(z_cover, z_punch, z_raised, z_deep, f=0.0):
-    """The part's outline (counter-clockwise) for given tool face levels."""
+def convex_arcs(z_cover, z_deep, g, n=1):
+    """The part's convex corners that lie in one tool body's re-entrant corner (deformable
+    variant only, README "Deformable tools"): the boss bottom at R2 and R3 (lower punch), radius
+    g[0], and the hub top at R1 (core rod with cover), g[1]. n facets: 1 (a chamfer) for the
+    part, FACETS for the tool, whose rounded re-entrant corner then lies just outside the
+    chamfer (at most 0.29 g). Powder order."""
+    gb, gh = g if isinstance(g, (tuple, list)) else (g, g)
+    b2 = arc(R2 + gb, z_deep + gb, gb, 180, 270, n) if gb else [[R2, z_deep]]
+    b3 = arc(R3 - gb, z_deep + gb, gb, 270, 360, n) if gb else [[R3, z_deep]]
+    b1 = arc(R1 + gh, z_cover - gh, gh, 90, 180, n) if gh else [[R1, z_cover]]
+    return b2, b3, b1
+
+
+def profile(z_cover, z_punch, z_raised, z_deep, f=0.0, g=0.0):
+    """The part's outline (counter-clockwise) for given tool face levels; f: radius of the
+    rounded tool corners, g: of the rounded convex part corners (0 in the rigid cases)."""
     a2, a3, ac = corner_arcs(z_cover, z_raised, f)
-    return ([[R1, z_raised]] + a2 + [[R2, z_deep], [R3, z_deep]] + a3 +
-            [[R4, z_raised], [R4, z_punch], [R2, z_punch]] + ac + [[R1, z_cover]])
+    b2, b3, b1 = convex_arcs(z_cover, z_deep, g)
+    return ([[R1, z_raised]] + a2 + b2 + b3 + a3 +
+            [[R4, z_raised], [R4, z_punch], [R2, z_punch]] + ac + b1)
 
 
-def volume(z_cover, z_punch, z_raised, z_deep, c=0.0):
+def volume(z_cover, z_punch, z_raised, z_deep, c=0.0, g=0.0):
     """Revolved volume of the profile (mm^3) for given tool face levels."""
-    return revolved_volume(profile(z_cover, z_punch, z_raised, z_deep, c))
+    return revolved_volume(profile(z_cover, z_punch, z_raised, z_deep, c, g))
 
 
 def final_levels(stages):
@@ -88,12 +105,13 @@ def final_levels(stages):
     return Z_COVER, Z_PUNCH + up, Z_RAISED + low, 0.0 + low
 
 
-def mass_balance(stages, c=0.0):
-    v0 = volume(Z_COVER, Z_PUNCH, Z_RAISED, 0.0, c)
+def mass_balance(stages, c=0.0, g=0.0):
+    """stages: the travels; the final levels are those of rigid tools moved by them."""
+    v0 = volume(Z_COVER, Z_PUNCH, Z_RAISED, 0.0, c, g)
     zc, zp, zr, zd = final_levels(stages)
-    vk = volume(zc, zp, zr, zd, c)
+    vk = volume(zc, zp, zr, zd, c, g)
     # nominal final: overall height HO_F, top step HV_F, same cover level
-    vn = volume(Z_COVER, Z_COVER + HV_F, Z_COVER + HV_F - HO_F + HP, Z_COVER + HV_F - HO_F, c)
+    vn = volume(Z_COVER, Z_COVER + HV_F, Z_COVER + HV_F - HO_F + HP, Z_COVER + HV_F - HO_F, c, g)
     return {
         "V0_mm3": v0, "V_end_kinematics_mm3": vk, "V_nominal_final_mm3": vn,
         "H_o_end": zp - zd, "H_v_end": zp - zc, "H_p_end": zr - zd,
@@ -155,9 +173,13 @@ def make_case(title, h, stages, dt, deformable=False, vtu_every=10, png=False, m
     hw = h / 3            # walls finer than the powder (validation.cylinder_compaction)
     ch = FILLET * h       # radius of the tool corners that point into the powder (README)
     a2, a3, ac = corner_arcs(Z_COVER, Z_RAISED, ch)
-    # Coulomb 0.1: the cylinder_compaction wall-friction law (Norton-Hoff 0.2 -> 0.1 over 1 mm/s)
-    # at the sliding speeds of this process (8-48 mm/s), where it exceeds 0.1 by < 3e-5 (README)
-    friction = {"law": "coulomb", "mu": MU}
+    # Coulomb 0.1 (the cylinder_compaction wall-friction law, Norton-Hoff 0.2 -> 0.1 over 1 mm/s,
+    # at this process's sliding speeds of 8-48 mm/s), regularised: the Norton-Hoff law with a
+    # constant coefficient smooths sign(v) over V_REG. At 8 mm/s it gives 0.0992, at 48 mm/s
+    # 0.09998. With the plain Coulomb law the slip direction of nearly sticking wall nodes flips
+    # between Newton iterations and `pfem run` stops at t = 0.25 s (README, Status).
+    friction = {"law": "norton_hoff", "mu_static": MU, "mu_dynamic": MU, "exponent": 0.0,
+                "velocity_regularisation": V_REG}
     case = {
         "title": title,
         "analysis": {"type": "axisymmetric"},
@@ -229,12 +251,204 @@ def make_case(title, h, stages, dt, deformable=False, vtu_every=10, png=False, m
     return case
 
 
+# ---------------------------------------------------------------- deformable tools (SPEC 7.3)
+# Cuadro 4.8: punches steel, die and core rod / cover hard metal (E MPa, nu, rho g/cm^3)
+PUNCH_STEEL = {"type": "linear_elastic", "E": 210000.0, "nu": 0.3, "density": 7.85}
+DIE_CARBIDE = {"type": "linear_elastic", "E": 461000.0, "nu": 0.25, "density": 12.9}
+# Final axial forces of the rigid coarse run (README, Results: tool forces at the end), N
+F_UPPER_RIGID, F_LOWER_RIGID = 505.8e3, 622.5e3
+# Punch lengths behind the faces (README, "Deformable tools"): the shaft length whose uniaxial
+# shortening F L / (E A) under the rigid run's final force equals Cuadro 4.6's travel
+# correction (upper 1.5046 - 1.325, lower 12.371 - 12.0528 mm).
+A_UPPER = math.pi * (R4 ** 2 - R2 ** 2)     # upper punch annulus R2..R4, mm^2
+A_LOWER = math.pi * (R4 ** 2 - R1 ** 2)     # lower punch shaft R1..R4 below the deep level
+DU_UPPER = STAGES_RIGID[2][0] - STAGES_DEFORMABLE[2][0]   # 0.1796 mm more downward travel
+DU_LOWER = STAGES_DEFORMABLE[2][1] - STAGES_RIGID[2][1]   # 0.3182 mm more upward travel
+L_UPPER = round(DU_UPPER * PUNCH_STEEL["E"] * A_UPPER / F_UPPER_RIGID)
+L_LOWER = round(DU_LOWER * PUNCH_STEEL["E"] * A_LOWER / F_LOWER_RIGID)
+R_DIE = 2 * R4           # die outer radius: wall as thick as the cavity radius
+Z_DIE_BOTTOM = -20.0     # die and core rod reach 20 mm below the deep level (the lower punch
+                         # stays inside the die); their bottom faces are the supports
+COVER_TOP = Z_COVER + 20.0   # the die cover is 20 mm thick above its face; its top is fixed
+TOOL_GROWTH, TOOL_MAX = 0.15, 6.0   # graded tool spacing: + 0.15 mm per mm, at most 6 mm
+INSET = 0.1              # mm: zone edges on a tool wall are drawn this far inside the cavity
+
+
+def deformable_zones(ch, g):
+    """Zones 1-5 and the part at the end position of the rigid case (the deformable travels are
+    meant to reach the same part). Regions count every body's mesh and particles, tools
+    included, so an edge on a tool wall is drawn INSET inside the cavity (README, "Deformable
+    tools"); the cuts between zones are as in the rigid case. No region can move with a body,
+    so zone 5 is drawn at its end position too. g: the part's chamfered corners (radius)."""
+    zc, zp, zr, zd = final_levels(STAGES_RIGID)
+    d = INSET
+    gb, gh = g
+    # counter-clockwise outlines, each edge with its inward offset (d on a wall, 0 on a cut)
+    # (a chamfer of radius 0 is left out: a sharp corner)
+    hub = [[R1 + gh, zc], [R1, zc - gh]] if gh else [[R1, zc]]
+    zone1 = offset_polygon([[R1, zr], [R2, zr], [R2, zc]] + hub, [d, 0] + [d] * (len(hub) + 1))
+    zone2 = offset_polygon([[R2, zc], [R4, zc], [R4, zp], [R2, zp]], [0, d, d, d])
+    zone4 = offset_polygon([[R3, zr], [R4, zr], [R4, zc], [R3, zc]], [d, d, 0, 0])
+    boss = ([[R2, zd + gb], [R2 + gb, zd], [R3 - gb, zd], [R3, zd + gb]] if gb else
+            [[R2, zd], [R3, zd]])
+    zone5 = offset_polygon(boss + [[R3, zr], [R2, zr]], [d] * len(boss) + [0, d])
+    part = profile(zc, zp, zr, zd, ch, g)
+    if zp < zc + ch:
+        # the cover's rounded corner reaches above the final punch face (ch > H_v): the outline
+        # leaves the punch face where the rounding meets it
+        k = part.index([R2, zp])
+        rest = [q for q in part[k + 1:] if q[1] < zp]
+        r_at = R2 - ch + math.sqrt(ch * ch - (zp - zc - ch) ** 2)
+        part = part[:k] + [[r_at, zp]] + rest
+    return [
+        {"name": "zone1", "polygon": zone1},
+        {"name": "zone2", "polygon": zone2},
+        {"name": "zone3", "rectangle": [R2, zr, R3, zc]},
+        {"name": "zone4", "polygon": zone4},
+        {"name": "zone5", "polygon": zone5},
+        {"name": "part", "polygon": offset_polygon(part, [d] * len(part))},
+    ]
+
+
+def offset_polygon(poly, dist):
+    """The counter-clockwise polygon with edge k (vertex k to k + 1) moved inwards by dist[k];
+    each vertex where its two moved edges meet."""
+    n, out = len(poly), []
+    def moved(k):
+        (ax, ay), (bx, by) = poly[k % n], poly[(k + 1) % n]
+        L = math.hypot(bx - ax, by - ay)
+        nx, ny = -(by - ay) / L, (bx - ax) / L          # left (inward) normal
+        return ax + dist[k % n] * nx, ay + dist[k % n] * ny, bx - ax, by - ay
+    for k in range(n):
+        px, py, ux, uy = moved(k - 1)
+        qx, qy, vx, vy = moved(k)
+        t = ((qx - px) * vy - (qy - py) * vx) / (ux * vy - uy * vx)
+        out.append([round(px + t * ux, 9), round(py + t * uy, 9)])
+    return out
+
+
+def graded(x0, y0, x1, y1, smin):
+    return {"segment": [x0, y0, x1, y1], "min": smin, "growth": TOOL_GROWTH, "max": TOOL_MAX}
+
+
+def make_deformable_case(title, h, dt, vtu_every=10):
+    """The rigid case with the die, core rod with cover and both punches as linear elastic
+    particle bodies (Cuadro 4.8), driven by displacement tables on their far faces (Cuadro 4.6
+    travels). Same powder, friction, contact options, time table and report layout."""
+    case = make_case(title, h, STAGES_DEFORMABLE, dt, deformable=True, vtu_every=vtu_every)
+    c, hw, ch = 0.02 * h, h / 3, FILLET * h
+    # the part's convex corners in a tool's re-entrant corner (README): radius FILLET times the
+    # tool spacing there; at the boss the wall (H_p) must also hold the raised-edge fillet ch
+    gb = min(FILLET * hw, 0.8 * (HP - ch))
+    g = (gb, FILLET * hw)
+    sc = gb / FILLET    # lower punch spacing at the boss corners
+    a2, a3, ac = corner_arcs(Z_COVER, Z_RAISED, ch)
+    b2, b3, b1 = convex_arcs(Z_COVER, 0.0, g, FACETS)   # the tools' side of those corners
+    case["bodies"][0]["geometry"]["polygon"] = profile(Z_COVER, Z_PUNCH, Z_RAISED, 0.0, ch, g)
+    zu_top = Z_PUNCH + L_UPPER
+    zl_bot = -L_LOWER
+    case["materials"]["punch_steel"] = dict(PUNCH_STEEL)
+    case["materials"]["die_carbide"] = dict(DIE_CARBIDE)
+    tools = [
+        # upper punch: annulus R2..R4 (ends 2 % of h short of the cover and the die, as the rigid
+        # tool), fine at its face, coarse towards its top (the far face, driven)
+        {"name": "upper_punch", "material": "punch_steel", "geometry": {
+            "rectangle": [R2 + c, Z_PUNCH, R4 - c, zu_top],
+            "spacing_field": graded(R2 + c, Z_PUNCH, R4 - c, Z_PUNCH, h)}},
+        # lower punch: the two-level face of the rigid tool (raised R1..R2 and R3..R4, deep
+        # R2..R3, rounded raised edges) on a shaft R1..R4 down to its driven bottom face
+        {"name": "lower_punch", "material": "punch_steel", "geometry": {
+            "polygon": [[R1 + c, zl_bot], [R4 - c, zl_bot], [R4 - c, Z_RAISED]] + a3[::-1] +
+                       b3[::-1] + b2[::-1] + a2[::-1] + [[R1 + c, Z_RAISED]],
+            # fine along the deep level (gb / FILLET, for its rounded re-entrant corners),
+            # growing to about h at the ends of the raised levels
+            "spacing_field": graded(R2, 0.0, R3, 0.0, sc)}},
+        # die: ring R4..R_DIE, fine (h/3, as the rigid die) along the part of its bore that the
+        # powder touches, supported at its bottom face
+        {"name": "die", "material": "die_carbide", "geometry": {
+            "rectangle": [R4, Z_DIE_BOTTOM, R_DIE, Z_PUNCH + 10.0],
+            "spacing_field": graded(R4, Z_RAISED - h, R4, Z_PUNCH + h, hw)}},
+        # core rod (on the axis, r <= R1) and die cover (r <= R2 above the cover face) as one
+        # body, as the rigid case merges them; fine (h/3, as the rigid rod) along the rod face
+        # the hub touches
+        {"name": "core_rod_cover", "material": "die_carbide", "geometry": {
+            "polygon": [[0.0, Z_DIE_BOTTOM], [R1, Z_DIE_BOTTOM]] + b1[::-1] + ac[::-1] +
+                       [[R2, COVER_TOP], [0.0, COVER_TOP]],
+            "spacing_field": graded(R1, Z_RAISED, R1, Z_COVER, hw)}},
+    ]
+    for t in tools:
+        t["formulation"] = "standard"   # elastic, compressible: no locking (case-file.md)
+    case["bodies"] += tools
+    del case["tools"]
+    tol = {"tolerance": 1e-3}
+    up = [[r[0], r[2]] for r in motion(STAGES_DEFORMABLE, 0)["table"]]
+    low = [[r[0], r[2]] for r in motion(STAGES_DEFORMABLE, 1)["table"]]
+    # bc0..bc4 are the far-face supports: their reactions (history bcK_fy) are the tool forces
+    case["boundary_conditions"] = [
+        {"select": dict(body="upper_punch", segment=[R2 + c, zu_top, R4 - c, zu_top], **tol),
+         "type": "displacement", "components": ["y"], "table": up},
+        {"select": dict(body="lower_punch", segment=[R1 + c, zl_bot, R4 - c, zl_bot], **tol),
+         "type": "displacement", "components": ["y"], "table": low},
+        {"select": dict(body="die", segment=[R4, Z_DIE_BOTTOM, R_DIE, Z_DIE_BOTTOM], **tol),
+         "type": "fixed", "components": ["y"]},
+        {"select": dict(body="core_rod_cover", segment=[0.0, COVER_TOP, R2, COVER_TOP], **tol),
+         "type": "fixed", "components": ["y"]},
+        {"select": dict(body="core_rod_cover", segment=[0.0, Z_DIE_BOTTOM, R1, Z_DIE_BOTTOM],
+                        **tol), "type": "fixed", "components": ["y"]},
+        # the axis r = 0 of the core rod: u_r = 0
+        {"select": dict(body="core_rod_cover", segment=[0.0, Z_DIE_BOTTOM, 0.0, COVER_TOP],
+                        **tol), "type": "fixed", "components": ["x"]},
+    ]
+    # face probes: where the tool faces are (the cavity's true dimensions) and how much the
+    # punches shorten (prescribed travel minus face travel)
+    xm, zr_end = 0.5 * (R3 + R4), final_levels(STAGES_RIGID)[2]
+    case["output"]["probes"] = [
+        {"name": "upper_face_y", "quantity": "y",
+         "select": {"body": "upper_punch", "nearest": [xm, Z_PUNCH]}},
+        {"name": "upper_top_uy", "quantity": "uy",
+         "select": {"body": "upper_punch", "nearest": [xm, zu_top]}},
+        {"name": "lower_deep_face_y", "quantity": "y",
+         "select": {"body": "lower_punch", "nearest": [0.5 * (R2 + R3), 0.0]}},
+        {"name": "lower_raised_face_y", "quantity": "y",
+         "select": {"body": "lower_punch", "nearest": [xm, Z_RAISED]}},
+        {"name": "lower_bottom_uy", "quantity": "uy",
+         "select": {"body": "lower_punch", "nearest": [xm, zl_bot]}},
+        {"name": "cover_face_y", "quantity": "y",
+         "select": {"body": "core_rod_cover", "nearest": [0.5 * (R1 + R2), Z_COVER]}},
+        {"name": "die_bore_ux", "quantity": "ux",
+         "select": {"body": "die", "nearest": [R4, 0.5 * (Z_COVER + zr_end)]}},
+    ]
+    case["regions"] = deformable_zones(ch, g)
+    case["contact"]["pairs"] = [{"bodies": ["powder", t["name"]]} for t in tools]
+    case["report"]["curves"][0] = {
+        "y": ["bc0_fy", "bc1_fy", "bc2_fy", "bc3_fy", "bc4_fy"],
+        "labels": ["upper punch (top face)", "lower punch (bottom face)", "die (bottom face)",
+                   "cover (top face)", "core rod (bottom face)"],
+        "title": "axial support reactions of the tools", "ylabel": "force [N]",
+        "name": "tool_forces_axial"}
+    case["report"]["curves"].append({
+        "y": ["upper_face_y", "lower_deep_face_y", "lower_raised_face_y", "cover_face_y"],
+        "title": "tool face positions", "ylabel": "z [mm]", "name": "tool_faces"})
+    case["report"]["tables"][0]["title"] = ("zone mean densities [g/cm3] vs monograph, "
+                                            "deformable tools (SPEC 7.3 table)")
+    return case
+
+
 def main():
     for label, f in (("sharp corners", 0.0), ("coarse case (fillets)", FILLET * COARSE_H),
                      ("full case (fillets)", FILLET * FULL_H)):
         print(f"-- mass balance, {label}")
         for k, v in mass_balance(STAGES_RIGID, f).items():
             print(f"   {k:24s} {v:.6g}")
+    for label, h in (("coarse", COARSE_H), ("full", FULL_H)):
+        ch = FILLET * h
+        g = (min(FILLET * h / 3, 0.8 * (HP - ch)), FILLET * h / 3)
+        mb = mass_balance(STAGES_RIGID, ch, g)
+        print(f"-- mass balance, deformable {label} case (fillets and chamfers {g[0]:.3f} / "
+              f"{g[1]:.3f} mm), part at the rigid end position")
+        for k in ("V0_mm3", "V_end_kinematics_mm3", "rho_end_kinematics", "mass_g"):
+            print(f"   {k:24s} {mb[k]:.6g}")
+    print(f"deformable tools: upper punch {L_UPPER} mm, lower punch {L_LOWER} mm behind the faces")
     print(f"Cuadro 4.4 final density {RHO_F}")
     up, low = totals(STAGES_RIGID)
     print(f"punch travels: upper {up:.4f}, lower {low:.4f} mm")
@@ -251,6 +465,11 @@ def main():
         "industrial_part_coarse.json": make_case(
             "industrial part, rigid tools, coarse (SPEC 7.3)", COARSE_H, STAGES_RIGID,
             end / COARSE_INC, vtu_every=10),
+        "industrial_part_deformable.json": make_deformable_case(
+            "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, end / n_inc),
+        "industrial_part_deformable_coarse.json": make_deformable_case(
+            "industrial part, deformable tools, coarse (SPEC 7.3, Cuadro 4.6/4.8)", COARSE_H,
+            end / COARSE_INC),
     }
     cases.update(reproducers())
     for name, case in cases.items():

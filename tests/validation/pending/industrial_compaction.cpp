@@ -8,10 +8,12 @@
 // (R2..R4) and a two-level lower punch (raised under R1..R2 and R3..R4, deep under the boss
 // R2..R3). Profile and zones 1-5 are the reconstruction of examples/industrial_part/README.md
 // (the monograph's figures 4.30-4.33 are missing). Kinematics Cuadro 4.5, total 1.66 s.
-// Friction only powder-tool: Coulomb mu = 0.1, the cylinder's Norton-Hoff law (0.2 -> 0.1
-// over 1 mm/s) at this process's sliding speeds of 8-48 mm/s (the monograph gives no value).
-// Numerical devices of the case (README, Model): an initial hydrostatic stress of -2 MPa
-// (elastic, inside the initial cap) and up to 14 halvings of a failed step.
+// Friction only powder-tool: Coulomb mu = 0.1 (the cylinder's Norton-Hoff law, 0.2 -> 0.1 over
+// 1 mm/s, at this process's sliding speeds of 8-48 mm/s; the monograph gives no value),
+// regularised as a Norton-Hoff law with a constant coefficient and v_r = 1 mm/s (0.0992 at
+// 8 mm/s). Numerical devices of the case (README, Model): an initial hydrostatic stress of
+// -2 MPa (elastic, inside the initial cap) and up to 14 halvings of a failed step. The run goes
+// through the run driver, as `pfem run` does.
 //
 // Checks (issue 5):
 //  1. the run reaches the end of stage 3;
@@ -30,19 +32,21 @@
 //  4. mass exact: the particle masses are constant (relative 1e-12).
 // The experiment (Cuadro 4.10) is reported next to the monograph's and the computed values.
 //
-// What the run shows (668 particles, 221 increments with 55 halved, 8-18 s): global density
-// 6.8255 (mesh) / 6.8253 (mass balance); zones 6.859, 6.771, 6.767, 6.886 pass; zone 5 (the
+// What the run shows (668 particles, 274 increments with 42 cut-backs, about 9 s): global
+// density 6.826 (mesh) / 6.825 (mass balance); zones 6.857, 6.773, 6.768, 6.886 pass; zone 5 (the
 // boss) ends at 6.477 against 6.86 and FAILS check 3. In this profile the boss column has the
 // lowest compression ratio (2.019 against 2.14 for its neighbours), so the miss comes from the
-// reconstruction (README, Results), not from a tolerance. The run is fragile: it completes on
-// this nominal dt = 0.01 s grid; `pfem run` of the same file (step regrowth by doubling) stops
-// at t = 0.2498 s, and other dt or h stop between 0.15 and 0.49 s. The cap model's Newton
-// iteration stalls where sheared powder carries almost no pressure (README, Status).
+// reconstruction (README, Results), not from a tolerance. The run is fragile: with the plain
+// Coulomb law it stops at t = 0.25 s (the slip direction of nearly sticking wall nodes flips
+// between Newton iterations), with v_r = 0.5 mm/s at 0.54 s; v_r = 1 and 2 mm/s complete and give
+// the same zone densities to 0.01 g/cm^3.
 #include "pfem/analysis/regions.hpp"
+#include "pfem/driver/run_driver.hpp"
 #include "pfem/model/model.hpp"
 #include "validation_support.hpp"
 
 #include <chrono>
+#include <memory>
 
 using namespace pfem;
 
@@ -73,47 +77,40 @@ int region_index(const Outcome& o, const std::string& name) {
   return -1;
 }
 
-// Advances by dt, halving a failed step recursively up to max_depth times (the case's
-// time.max_cutbacks; validation::advance_with_cutbacks stops at 6).
-bool advance_halving(Simulation& sim, double dt, int depth, int max_depth, int& cutbacks,
-                     std::string& msg) {
-  const StepReport r = sim.advance(dt);
-  if (r.converged) return true;
-  msg = fmt::format("t = {:.6e}, dt = {:.3e}: {}", sim.time(), dt, r.message);
-  if (depth >= max_depth) return false;
-  ++cutbacks;
-  return advance_halving(sim, dt / 2, depth + 1, max_depth, cutbacks, msg) &&
-         advance_halving(sim, dt / 2, depth + 1, max_depth, cutbacks, msg);
-}
-
-// Runs the case on its own time grid (time.dt up to time.end_time), each increment halved only
-// when it fails, like validation.cylinder_compaction.
+// Runs the case through the run driver (what `pfem run` does: cut-backs, step regrowth,
+// output), sampling the final state in the observer.
 Outcome run_case() {
   const auto t0 = std::chrono::steady_clock::now();
   const CaseConfig cfg = load_case_file(kCase);
-  Simulation sim(cfg, build_model(cfg));
-  const RegionMonitor monitor(cfg, sim.model());
   Outcome o;
-  o.mass0 = sim.energies().mass;
-  o.particles = sim.model().bodies[0].particles.size();
-  for (const auto& r : monitor.set().regions) o.names.push_back(r.name);
-  for (const auto& t : sim.model().tools) o.tool_names.push_back(t.name);
-  const double dt = cfg.time.dt;
-  const int n = int(std::lround(cfg.time.end_time / dt));
-  std::string message;
-  int k = 0;
-  for (; k < n; ++k)
-    if (!advance_halving(sim, dt, 0, cfg.time.max_cutbacks, o.cutbacks, message)) break;
-  o.completed = k == n;
-  o.message = message;
-  o.t_end = sim.time();
-  o.increments = sim.increment();
-  double m = 0;
-  for (int32_t i : sim.model().bodies[0].particles) m += sim.model().particles.mass[i];
-  o.mass_end = m;
-  o.regions = compute_region_metrics(monitor.set(), sim.model(), sim.triangles(),
-                                     sim.gauss_state());
-  o.tool_forces = sim.tool_forces();
+  std::unique_ptr<RegionMonitor> monitor;
+  auto sample = [&](const Simulation& sim, const StepReport&) {
+    if (!monitor) {
+      monitor = std::make_unique<RegionMonitor>(cfg, sim.model());
+      o.names.clear();
+      for (const auto& r : monitor->set().regions) o.names.push_back(r.name);
+      o.tool_names.clear();
+      for (const auto& t : sim.model().tools) o.tool_names.push_back(t.name);
+      o.particles = sim.model().bodies[0].particles.size();
+    }
+    double m = 0;
+    for (int32_t i : sim.model().bodies[0].particles) m += sim.model().particles.mass[i];
+    o.mass_end = m;
+    o.regions = compute_region_metrics(monitor->set(), sim.model(), sim.triangles(),
+                                       sim.gauss_state());
+    o.tool_forces = sim.tool_forces();
+  };
+  RunOptions opt;
+  opt.out_dir = (validation::output_dir() / "run").string();
+  opt.progress = false;
+  opt.quiet = true;
+  const RunResult r = run_simulation(cfg, opt, sample);
+  o.completed = r.completed;
+  o.message = r.message;
+  o.t_end = r.final_time;
+  o.increments = r.increments;
+  o.cutbacks = int(r.cutbacks);
+  o.mass0 = r.initial_mass;
   o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   fmt::print("run industrial part (coarse): {} particles, {} increments ({} cut-backs), t = {:.4g} "
              "s, {:.1f} s{}\n",
