@@ -194,4 +194,13 @@ TEST(Simulation, PowderDenserThanFullDensityIsWarnedAbout) {
   const std::string& w = sim.warnings()[0];
   EXPECT_NE(w.find("body 'b' (powder_cap)"), std::string::npos) << w;
   EXPECT_NE(w.find("relative density exceeds 1"), std::string::npos) << w;
+  // The same compression of an elastic body is no warning: its reference density is its own.
+  json e = j;
+  e["materials"]["m"] = json::parse(R"({"type": "linear_elastic", "E": 20000, "nu": 0.3,
+      "density": 7.75})");
+  const CaseConfig ecfg = parse_case(e);
+  Simulation esim(ecfg, build_model(ecfg));
+  ASSERT_TRUE(esim.advance(0.001).converged);
+  ASSERT_TRUE(esim.advance(0.001).converged);
+  EXPECT_TRUE(esim.warnings().empty()) << esim.warnings().front();
 }

@@ -835,6 +835,11 @@ StepReport Simulation::advance(double dt) {
     if (it > config_.newton.max_iterations) {
       report.message = fmt::format("Newton did not converge in {} iterations (residual {:.3e})",
                                    config_.newton.max_iterations, rel_res);
+      if (!frozen_ok)
+        report.message += fmt::format(
+            "; the frozen contact states add {:.3e} to it, above the accepted {:.3e}",
+            ref > 0 ? std::sqrt(frozen_force2) / ref : 0.0,
+            std::sqrt(config_.newton.residual_tolerance));
       return report;
     }
     const auto t_solve = Clock::now();
@@ -888,7 +893,10 @@ StepReport Simulation::advance(double dt) {
     std::vector<double> worst(model_.bodies.size(), 0.0);
     for (std::size_t e = 0; e < ne; ++e) {
       const int32_t b = triangle_body_[e];
-      const double rho_ref = model_.materials[model_.bodies[b].material]->reference_density;
+      const Material& mat = *model_.materials[model_.bodies[b].material];
+      // An elastic body's reference density is its own density: any compression exceeds it.
+      if (mat.type() == "linear_elastic") continue;
+      const double rho_ref = mat.reference_density;
       if (!(rho_ref > 0)) continue;
       const double eta = gauss_new_[e][kDensityOffset] / rho_ref;
       if (eta > 1 + 1e-9) ++count[b], worst[b] = std::max(worst[b], eta);
