@@ -141,8 +141,9 @@ std::vector<pfem::CaseConfig> validate_sweep_cases(const std::vector<pfem::Sweep
 
 // `pfem check` / `pfem run` of a case file with a `sweep` section (docs/case-file.md, sweep).
 int run_sweep_case(const nlohmann::json& j, const std::string& case_path, std::string out_dir,
-                   bool check_only, int jobs, bool quiet) {
-  const std::vector<pfem::SweepCase> cases = pfem::expand_sweep(j, case_path);
+                   bool check_only, int jobs, bool quiet, const std::vector<std::string>& only) {
+  const std::vector<pfem::SweepCase> cases =
+      pfem::select_sweep_cases(pfem::expand_sweep(j, case_path), only);
   const pfem::SweepSpec spec = pfem::parse_sweep(j.at("sweep"));
   if (check_only) {
     const auto configs = validate_sweep_cases(cases, case_path, false);
@@ -198,6 +199,10 @@ int main(int argc, char** argv) {
   run->add_option("--jobs,-j", jobs,
                   "sweep cases run at the same time (default: number of cores)")
       ->check(CLI::PositiveNumber);
+  std::vector<std::string> only;
+  run->add_option("--only", only,
+                  "run only these cases of a sweep, by folder label (e.g. punch_width_20); "
+                  "repeat for several");
 
   auto* check = app.add_subcommand("check", "validate a case file and report the initial model");
   check->add_option("case", case_path, "case file (JSON)")->required();
@@ -229,7 +234,9 @@ int main(int argc, char** argv) {
   return with_exit_codes([&] {
     const nlohmann::json case_json = pfem::json_reader::load_json_file(case_path, "case file");
     if (pfem::has_sweep(case_json))
-      return run_sweep_case(case_json, case_path, out_dir, check->parsed(), jobs, quiet);
+      return run_sweep_case(case_json, case_path, out_dir, check->parsed(), jobs, quiet, only);
+    if (!only.empty())
+      throw pfem::InputError("--only: the case file has no sweep (--only picks sweep cases)");
     const pfem::CaseConfig config = pfem::parse_case(case_json, case_path);
     pfem::parse_report_spec(config.report);  // a bad `report` section is an input error too
     print_warnings(config);

@@ -183,6 +183,29 @@ TEST(SweepExpand, OneCasePerValue) {
   EXPECT_EQ(back, base);
 }
 
+// `pfem run --only LABEL`: a subset of the cases, in sweep order; an unknown label is an input
+// error that lists the sweep's labels.
+TEST(SweepExpand, OnlySelectsCasesByLabel) {
+  json c = block_case();
+  c["sweep"] = json::parse(R"({"name": "punch_width", "variable": "Wp", "values": [3, 5, 10],
+      "set": {"/bodies/0/geometry/rectangle/2": "Wp"}})");
+  const auto cases = expand_sweep(c, "");
+  EXPECT_EQ(select_sweep_cases(cases, {}).size(), 3u);
+  const auto two = select_sweep_cases(cases, {"punch_width_10", "punch_width_3"});
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_EQ(two[0].label, "punch_width_3");
+  EXPECT_EQ(two[1].label, "punch_width_10");
+  EXPECT_EQ(two[1].case_json["bodies"][0]["geometry"]["rectangle"][2], 10);
+  try {
+    select_sweep_cases(cases, {"punch_width_20"});
+    FAIL() << "an unknown label was accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("--only: 'punch_width_20'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("punch_width_3, punch_width_5, punch_width_10"), std::string::npos) << msg;
+  }
+}
+
 TEST(SweepExpand, ZippedVariables) {
   json c = block_case();
   c["sweep"] = json::parse(R"({"name": "size", "variables": {"W": [10, 20], "H": [5, 8]},

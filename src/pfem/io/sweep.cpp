@@ -360,6 +360,21 @@ SweepSpec parse_sweep(const json& j) {
   return s;
 }
 
+std::vector<SweepCase> select_sweep_cases(const std::vector<SweepCase>& cases,
+                                          const std::vector<std::string>& labels) {
+  if (labels.empty()) return cases;
+  for (const auto& l : labels)
+    if (std::none_of(cases.begin(), cases.end(), [&](const SweepCase& c) { return c.label == l; })) {
+      std::string known;
+      for (const auto& c : cases) known += (known.empty() ? "" : ", ") + c.label;
+      throw InputError(fmt::format("--only: '{}' is not a case of the sweep (its cases: {})", l, known));
+    }
+  std::vector<SweepCase> out;
+  for (const auto& c : cases)
+    if (std::find(labels.begin(), labels.end(), c.label) != labels.end()) out.push_back(c);
+  return out;
+}
+
 std::vector<SweepCase> expand_sweep(const json& case_json, const std::string& source_path) {
   if (!has_sweep(case_json)) fail("sweep", "the case has no sweep");
   const SweepSpec spec = parse_sweep(case_json.at("sweep"));

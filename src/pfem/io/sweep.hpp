@@ -61,6 +61,12 @@ SweepSpec parse_sweep(const nlohmann::json& sweep);
 // expanded case file also runs from its own folder. Throws InputError.
 std::vector<SweepCase> expand_sweep(const nlohmann::json& case_json, const std::string& source_path);
 
+// The cases named in `labels` (folder labels such as "punch_width_20"), in sweep order; all
+// cases when `labels` is empty. Throws InputError "--only: ..." listing the sweep's labels for a
+// label that names no case.
+std::vector<SweepCase> select_sweep_cases(const std::vector<SweepCase>& cases,
+                                          const std::vector<std::string>& labels);
+
 // ---------------------------------------------------------------- running
 
 struct SweepRunOptions {
