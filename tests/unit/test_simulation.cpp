@@ -133,6 +133,35 @@ TEST(Simulation, SummaryListsCaseFileWarnings) {
   EXPECT_EQ(summary["warnings"][0].get<std::string>(), cfg.warnings[0]);
 }
 
+// summary.json follows a run: "running" with the figures of the last snapshot while it goes
+// on, "completed" at the end.
+TEST(Simulation, SummaryIsRefreshedWhileRunning) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["boundary_conditions"] = json::parse(R"([{"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"}])");
+  j["output"]["every"] = 1;
+  const CaseConfig cfg = parse_case(j);
+  const std::filesystem::path dir =
+      std::filesystem::path(testing::TempDir()) / "pfem_summary_running";
+  std::filesystem::remove_all(dir);
+  std::vector<std::pair<std::size_t, json>> seen;  // (increment, summary.json then)
+  run_simulation(cfg, RunOptions{dir.string(), false, true},
+                 [&](const Simulation& sim, const StepReport&) {
+                   std::ifstream in(dir / "summary.json");
+                   seen.emplace_back(sim.increment(), json::parse(in));
+                 });
+  ASSERT_EQ(seen.size(), 5u);
+  for (std::size_t k = 1; k < seen.size(); ++k) {
+    // The observer runs before the increment's own snapshot: the summary is one behind.
+    EXPECT_EQ(seen[k].second["status"], "running") << k;
+    EXPECT_EQ(seen[k].second["increments"].get<std::size_t>(), seen[k].first - 1) << k;
+    EXPECT_GT(seen[k].second["final_time"].get<double>(), 0.0) << k;
+  }
+  std::ifstream in(dir / "summary.json");
+  const json end = json::parse(in);
+  EXPECT_EQ(end["status"], "completed");
+  EXPECT_EQ(end["increments"].get<std::size_t>(), 5u);
+}
+
 // Contract of Simulation::advance: a step that does not converge changes nothing (time,
 // increment count, positions), whatever ended the Newton loop, including a line-search cut in
 // its last iteration (that path once fell through and accepted an unconverged step).

@@ -420,6 +420,14 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
     if (++since_output >= static_cast<std::size_t>(config.output.every) || at_end) {
       timed_snapshot();
       since_output = 0;
+      if (!at_end) {
+        // Keep summary.json current while the run goes on (a long run can be watched, and a
+        // killed one leaves its last state described): status "running", figures so far.
+        RunResult so_far = result;
+        so_far.increments = sim.increment();
+        so_far.wall_time = std::chrono::duration<double>(Clock::now() - wall0).count();
+        writer.summary_status("running", "", so_far, sim);
+      }
     }
     progress.update(sim, end, step, r, at_end);
   }
