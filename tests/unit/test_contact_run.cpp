@@ -416,6 +416,31 @@ TEST(ContactRun, ToolWorkEqualsTheStoredStrainEnergy) {
   }
 }
 
+// A punch that starts exactly on the block (same node positions) and presses it from the first
+// step, with the zero predictor. The first Newton iteration is linearised about t_n, where the
+// contacts are open and nothing couples to the punch: its correction is exactly zero. That zero
+// once passed the round-off convergence test, and the first step was accepted at a residual of
+// 0.7 with the block pushed 9 times the punch travel away. Every step must carry the uniaxial
+// force F = E/(1 - nu^2) (u/H) W (1 %: geometric nonlinearity and penalty compliance, as in
+// LiftedPunchReleasesTheBlockWithoutAdhesion).
+TEST(ContactRun, PunchTouchingAtStartLoadsTheBlockFromTheFirstStep) {
+  json j = block_punch_case();
+  j["tools"][0]["outline"] = json::parse("[[-1, 2], [5, 2], [5, 3], [-1, 3]]");
+  j["tools"][0]["motion"]["table"] = {{0.0, 0.0, 0.0}, {0.5, 0.0, -0.004}};
+  j["time"]["end_time"] = 0.5;
+  const CaseConfig cfg = parse_case(j);
+  ASSERT_EQ(cfg.time.predictor, "zero");
+  Simulation sim(cfg, build_model(cfg));
+  for (int k = 0; k < 3; ++k) {
+    const StepReport r = sim.advance(0.05);
+    ASSERT_TRUE(r.converged) << r.message;
+    EXPECT_LT(r.residual, 1e-9) << "step " << k;
+    const double u = 0.004 * sim.time() / 0.5;
+    const double F_ref = kE / (1 - kNu * kNu) * u / kBlockH * kBlockW;
+    EXPECT_NEAR(-sim.tool_forces()[0].y(), F_ref, 0.01 * F_ref) << "step " << k;
+  }
+}
+
 TEST(ContactRun, LiftedPunchReleasesTheBlockWithoutAdhesion) {
   const CaseConfig cfg = parse_case(block_punch_case());
   Simulation sim(cfg, build_model(cfg));

@@ -814,8 +814,12 @@ StepReport Simulation::advance(double dt) {
     const bool du_ok = it > 1 && report.displacement <= config_.newton.displacement_tolerance &&
                        rel_res <= std::sqrt(config_.newton.residual_tolerance);
     // A correction at round-off level means the residual is round-off too, even when every
-    // force is so small (free flight without loads) that its relative size looks large.
-    const bool roundoff = it > 1 && report.displacement <= 1e-13;
+    // force is so small (free flight without loads) that its relative size looks large. Not
+    // after the linearised first iteration: its correction answers another residual, and is
+    // exactly zero when nothing couples to the prescribed motion at t_n (a tool that only
+    // touches the body within the step), while the residual at the moved tool is not.
+    const bool roundoff =
+        it > 1 && !(linearise_first && it == 2) && report.displacement <= 1e-13;
     // Third norm (Cuadros 3.9/3.12/3.14): the penetration must have settled, relative to h.
     const bool pen_ok = pen_change_ <= config_.newton.penetration_tolerance;
     // Frozen contact states: the step stands only if the laws' own residual is small too.
