@@ -454,19 +454,22 @@ def main():
     print(f"punch travels: upper {up:.4f}, lower {low:.4f} mm")
     if "--check" in sys.argv:
         return
-    n_inc = sum(n for _, n in TIMES)
     end = sum(t for t, _ in TIMES)
+    # Cuadro 4.9's stages as a time.dt table: [t_start, dt] per stage
+    stage_dt, t0 = [], 0.0
+    for dur, n in TIMES:
+        stage_dt.append([round(t0, 10), dur / n])
+        t0 += dur
     cases = {
-        # full: ~4500 particles; one dt (the engine has one time step per case): the 700
-        # increments of Cuadro 4.9 spread evenly over the 1.66 s
+        # full: ~4500 particles, Cuadro 4.9's 100 / 350 / 250 increments per stage
         "industrial_part.json": make_case(
             "industrial part, rigid tools (SPEC 7.3): ~4500 particles", FULL_H, STAGES_RIGID,
-            end / n_inc, vtu_every=10),
+            stage_dt, vtu_every=10),
         "industrial_part_coarse.json": make_case(
             "industrial part, rigid tools, coarse (SPEC 7.3)", COARSE_H, STAGES_RIGID,
             end / COARSE_INC, vtu_every=10),
         "industrial_part_deformable.json": make_deformable_case(
-            "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, end / n_inc),
+            "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, stage_dt),
         "industrial_part_deformable_coarse.json": make_deformable_case(
             "industrial part, deformable tools, coarse (SPEC 7.3, Cuadro 4.6/4.8)", COARSE_H,
             end / COARSE_INC),

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -1060,6 +1062,36 @@ TEST(CaseFile, NewtonLineSearchIsOptInAndTypeChecked) {
   j["newton"]["line_search"] = "yes";
   const std::string msg = error_of(j);
   EXPECT_NE(msg.find("newton.line_search"), std::string::npos) << msg;
+}
+
+// time.dt as a table of stages [[t_start, dt], ...] (Cuadro 4.9 gives the industrial part three
+// stages with their own steps): the nominal step per time, and the input errors.
+TEST(CaseFile, TimeStepStages) {
+  json j = minimal();
+  j["time"]["dt"] = json::parse("[[0, 0.1], [0.3, 0.05], [0.6, 0.2]]");
+  const CaseConfig c = parse_case(j);
+  EXPECT_EQ(c.time.dt, 0.1);
+  ASSERT_EQ(c.time.dt_stages.size(), 3u);
+  EXPECT_EQ(c.time.dt_at(0.0), 0.1);
+  EXPECT_EQ(c.time.dt_at(0.2999999999999), 0.05);  // the start is reached to round-off
+  EXPECT_EQ(c.time.dt_at(0.45), 0.05);
+  EXPECT_EQ(c.time.dt_at(0.9), 0.2);
+  EXPECT_EQ(c.time.next_stage_after(0.0), 0.3);
+  EXPECT_EQ(c.time.next_stage_after(0.3), 0.6);
+  EXPECT_TRUE(std::isinf(c.time.next_stage_after(0.7)));
+  EXPECT_EQ(c.time.min_stage_dt(), 0.05);
+  EXPECT_EQ(parse_case(minimal()).time.dt_at(0.5), 0.1);  // a plain number: one stage
+  const std::pair<const char*, const char*> bad[] = {
+      {"[[0.1, 0.1]]", "time.dt[0]: the first stage must start at t = 0"},
+      {"[[0, 0.1], [0, 0.2]]", "time.dt[1]: time must increase"},
+      {"[[0, 0.1], [0.5, 0]]", "time.dt[1]: dt must be > 0"},
+      {"[[0, 0.1], [1.0, 0.2]]", "time.dt[1]: a stage must start before end_time"},
+      {"[[0, 0.1, 3]]", "time.dt[0]: expected 2 numbers"}};
+  for (const auto& [table, fragment] : bad) {
+    j["time"]["dt"] = json::parse(table);
+    const std::string msg = error_of(j);
+    EXPECT_NE(msg.find(fragment), std::string::npos) << table << ": " << msg;
+  }
 }
 
 TEST(CaseFile, BodyFormulationDefaultsToStandardAndIsChecked) {

@@ -162,6 +162,28 @@ TEST(Simulation, SummaryIsRefreshedWhileRunning) {
   EXPECT_EQ(end["increments"].get<std::size_t>(), 5u);
 }
 
+// The run driver follows time.dt stages: every step of a stage has its nominal dt, and no step
+// crosses a stage start (history.csv time and dt columns).
+TEST(Simulation, RunFollowsTheTimeStepStages) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["boundary_conditions"] = json::parse(R"([{"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"}])");
+  j["time"]["dt"] = json::parse("[[0, 0.001], [0.0025, 0.0005], [0.004, 0.002]]");
+  j["time"]["end_time"] = 0.007;
+  const CaseConfig cfg = parse_case(j);
+  std::vector<std::pair<double, double>> steps;  // (time reached, dt)
+  double last = 0;
+  const RunResult r = run_simulation(cfg, RunOptions{"", false, true},
+                                     [&](const Simulation& sim, const StepReport&) {
+                                       steps.emplace_back(sim.time(), sim.time() - last);
+                                       last = sim.time();
+                                     });
+  ASSERT_TRUE(r.completed) << r.message;
+  // 0.001, 0.002, 0.0025 (clipped at the stage start), then 0.0005 x 3, then 0.002 x 1 + 0.001.
+  const double expect_t[] = {0.001, 0.002, 0.0025, 0.003, 0.0035, 0.004, 0.006, 0.007};
+  ASSERT_EQ(steps.size(), 8u);
+  for (std::size_t k = 0; k < 8; ++k) EXPECT_NEAR(steps[k].first, expect_t[k], 1e-12) << k;
+}
+
 // Contract of Simulation::advance: a step that does not converge changes nothing (time,
 // increment count, positions), whatever ended the Newton loop, including a line-search cut in
 // its last iteration (that path once fell through and accepted an unconverged step).

@@ -374,19 +374,27 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
   timed_snapshot();
   Progress progress(options.progress && config.output.progress);
 
-  const double dt_nominal = config.time.dt;
+  // Nominal step of the current stage (time.dt, or its stage table); a step never crosses the
+  // start of the next stage, and a new stage starts at its own nominal step.
+  double dt_nominal = config.time.dt_at(0.0);
   const double end = config.time.end_time;
   const double min_dt = config.time.min_dt > 0
                             ? config.time.min_dt
-                            : dt_nominal / std::pow(2.0, config.time.max_cutbacks);
+                            : config.time.min_stage_dt() / std::pow(2.0, config.time.max_cutbacks);
   double dt = dt_nominal;
   int successes_since_cut = 0, consecutive_cuts = 0;
   std::size_t since_output = 0;
   StepReport last;
   std::size_t warnings_shown = 0;
   while (sim.time() < end * (1 - 1e-12)) {
-    double step = std::min(dt, end - sim.time());
-    if (end - sim.time() - step < 1e-6 * dt_nominal) step = end - sim.time();
+    if (const double stage_dt = config.time.dt_at(sim.time()); stage_dt != dt_nominal) {
+      dt_nominal = stage_dt;
+      dt = stage_dt;
+      successes_since_cut = 0;
+    }
+    const double stop = std::min(end, config.time.next_stage_after(sim.time()));
+    double step = std::min(dt, stop - sim.time());
+    if (stop - sim.time() - step < 1e-6 * dt_nominal) step = stop - sim.time();
     StepReport r = sim.advance(step);
     if (!r.converged) {
       ++result.cutbacks;

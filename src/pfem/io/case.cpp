@@ -199,6 +199,30 @@ struct Context {
   std::vector<std::string> tool_names;
 };
 
+}  // namespace
+
+double TimeConfig::dt_at(double time) const {
+  double d = dt;
+  // A stage starts where its start time is reached (to round-off of the accumulated steps).
+  for (const auto& [start, step] : dt_stages)
+    if (time >= start - 1e-9 * step) d = step;
+  return d;
+}
+
+double TimeConfig::next_stage_after(double time) const {
+  for (const auto& [start, step] : dt_stages)
+    if (start > time + 1e-9 * step) return start;
+  return std::numeric_limits<double>::infinity();
+}
+
+double TimeConfig::min_stage_dt() const {
+  double d = dt;
+  for (const auto& [start, step] : dt_stages) d = std::min(d, step);
+  return d;
+}
+
+namespace {
+
 void parse_analysis(Node n, CaseConfig& c) {
   const auto type = n.choice_or("type", "plane_strain", {"plane_strain", "axisymmetric"});
   c.analysis = type == "axisymmetric" ? AnalysisType::Axisymmetric : AnalysisType::PlaneStrain;
@@ -208,7 +232,21 @@ void parse_analysis(Node n, CaseConfig& c) {
 
 void parse_time(Node n, TimeConfig& t) {
   t.scheme = n.choice_or("scheme", "quasi_static", {"quasi_static", "newmark", "bossak"});
-  t.dt = n.number("dt", gt(0));
+  if (n.given("dt") && n.need("dt").is_array()) {
+    // Stages [[t_start, dt], ...]: the first starts at 0; each dt > 0.
+    const TimeTable table = as_table(n.need("dt"), n.at("dt"), 1, "dt");
+    if (table.t.front() != 0)
+      fail(index(n.at("dt"), 0), "the first stage must start at t = 0, got " + num(table.t.front()));
+    for (size_t k = 0; k < table.t.size(); ++k) {
+      if (!(table.values[k][0] > 0))
+        fail(index(n.at("dt"), k), "dt must be > 0, got " + num(table.values[k][0]));
+      t.dt_stages.emplace_back(table.t[k], table.values[k][0]);
+    }
+    n.echo("dt", n.need("dt"));
+    t.dt = t.dt_stages.front().second;
+  } else {
+    t.dt = n.number("dt", gt(0));
+  }
   t.end_time = n.number("end_time", gt(0));
   if (t.end_time < t.dt)
     fail(n.at("end_time"), "must be >= " + n.at("dt") + " (" + num(t.dt) + "), got " + num(t.end_time));
@@ -233,8 +271,13 @@ void parse_time(Node n, TimeConfig& t) {
   rayleigh.finish();
   t.max_cutbacks = static_cast<int>(n.integer_or("max_cutbacks", 6, 0, 60));
   t.min_dt = n.number_or("min_dt", 0, ge(0));
-  if (t.min_dt > t.dt)
-    fail(n.at("min_dt"), "must be <= " + n.at("dt") + " (" + num(t.dt) + "), got " + num(t.min_dt));
+  if (t.min_dt > t.min_stage_dt())
+    fail(n.at("min_dt"), "must be <= " + n.at("dt") + " (" + num(t.min_stage_dt()) + "), got " +
+                             num(t.min_dt));
+  if (!t.dt_stages.empty() && t.dt_stages.back().first >= t.end_time)
+    fail(index(n.at("dt"), t.dt_stages.size() - 1),
+         "a stage must start before end_time (" + num(t.end_time) + "), got t = " +
+             num(t.dt_stages.back().first));
   n.finish();
 }
 

@@ -131,7 +131,14 @@ struct InitialConditionConfig {
 
 struct TimeConfig {
   std::string scheme = "quasi_static";        // quasi_static | newmark | bossak
-  double dt = 0;                              // s
+  double dt = 0;                              // s (with stages: the first stage's)
+  // Stages of constant nominal step: (start time, dt), the first at t = 0, start times
+  // increasing (time.dt given as a table [[t, dt], ...]). Empty: one stage, dt.
+  std::vector<std::pair<double, double>> dt_stages;
+  // The nominal step at time t, and the start of the next stage after t (infinity: none).
+  double dt_at(double t) const;
+  double next_stage_after(double t) const;
+  double min_stage_dt() const;
   double end_time = 0;                        // s
   double newmark_beta = 0.25, newmark_gamma = 0.5;
   double bossak_alpha = -1.0 / 3.0;
