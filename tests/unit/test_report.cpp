@@ -190,7 +190,7 @@ TEST(Report, FinishedRunFolder) {
   ASSERT_TRUE(fs::exists(out / "report.md"));
   const std::string md = slurp(out / "report.md");
   // Default curves for this case, the requested one, and the snapshots of two frames (0.5, 1 s).
-  for (const char* p : {"energies.png", "reactions.png", "tool_forces.png", "contact.png",
+  for (const char* p : {"energies.png", "reactions.png", "tool_forces.png", "tool_work.png", "contact.png",
                         "newton_iterations.png", "probes_uy.png", "punch_force.png",
                         "von_mises_step_000002.png", "von_mises_step_000004.png",
                         "velocity_step_000004.png"})

@@ -738,6 +738,16 @@ void default_curves(Writer& w, const CsvTable& h, const json& resolved) {
     }
     for (const auto& c : cols) used.insert(c);
     history_plot(w, h, "tool_forces", "Tool forces (force of each tool on the bodies)", "force [N]", cols, cols, false);
+    // Work of each tool on the bodies (<tool>_work; the press energy of a punch).
+    std::vector<std::string> work;
+    if (resolved.is_object() && resolved.contains("tools") && resolved["tools"].is_array())
+      for (const auto& t : resolved["tools"])
+        if (t.is_object() && t.contains("name") && t["name"].is_string() &&
+            has_column(h, t["name"].get<std::string>() + "_work"))
+          work.push_back(t["name"].get<std::string>() + "_work");
+    for (const auto& c : work) used.insert(c);
+    history_plot(w, h, "tool_work", "Work done by each tool on the bodies", "work [N mm]", work,
+                 work, false);
   }
   {
     const auto c = present({"contact_elements", "active_contacts", "sliding_contacts", "contact_overlaps"});
