@@ -274,6 +274,36 @@ TEST(RegionDensity, UniformlyCompressedBlock) {
 
 // ---------------------------------------------------------------- parser
 
+// `bodies`: a region over two blocks of different densities counts only the listed one (its
+// particles, its triangles, and mass_fraction relative to its own mass); an unknown name is an
+// input error naming regions[k].bodies[i].
+TEST(RegionMass, BodiesFilterCountsOnlyTheListedBodies) {
+  json j = block_case("plane_strain", {0, 0, 4, 2}, 0.5);
+  j["materials"]["heavy"] = {{"type", "linear_elastic"}, {"E", 100.0}, {"nu", 0.0}, {"density", 6.0}};
+  j["bodies"].push_back(json::parse(R"({"name": "tool", "material": "heavy",
+      "geometry": {"rectangle": [0, 3, 4, 4], "spacing": 0.5}})"));
+  j["regions"] = json::parse(R"([{"name": "all", "rectangle": [-1, -1, 5, 5]},
+                                 {"name": "powder", "rectangle": [-1, -1, 5, 5], "bodies": ["b"]}])");
+  const RegionCase c(j);
+  const auto v = c.metrics();
+  const Model& m = c.sim->model();
+  double mb = 0, mt = 0;
+  for (int32_t i : m.bodies[0].particles) mb += m.particles.mass[i];
+  for (int32_t i : m.bodies[1].particles) mt += m.particles.mass[i];
+  EXPECT_NEAR(v[0].mass, mb + mt, 1e-12 * (mb + mt));
+  EXPECT_NEAR(v[1].mass, mb, 1e-12 * mb);
+  EXPECT_NEAR(v[1].mass_fraction, 1.0, 1e-12);
+  EXPECT_NEAR(v[0].mass_fraction, 1.0, 1e-12);
+  // Mesh volume: 4 x 2 of the block (plane strain, thickness 2) against 4 x 2 + 4 x 1.
+  EXPECT_NEAR(v[1].mesh_volume, 4 * 2 * 2.0, 1e-9);
+  EXPECT_NEAR(v[0].mesh_volume, (8 + 4) * 2.0, 1e-9);
+  EXPECT_NEAR(v[1].mean_density, 2.0, 1e-9);                  // the block alone
+  EXPECT_NEAR(v[0].mean_density, (2.0 * 8 + 6.0 * 4) / 12, 1e-9);  // volume-weighted mix
+  j["regions"][1]["bodies"] = json::parse(R"(["b", "tol"])");
+  const std::string msg = input_error(j);
+  EXPECT_NE(msg.find("regions[1].bodies[1]: no body named 'tol'"), std::string::npos) << msg;
+}
+
 TEST(RegionsConfig, ParsesAndResolves) {
   json j = block_case("plane_strain", {0, 0, 10, 5}, 1.0);
   j["tools"] = json::parse(R"([{"name": "punch", "outline": [[0, 5], [10, 5], [10, 6], [0, 6]], "spacing": 1}])");

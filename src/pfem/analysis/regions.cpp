@@ -156,6 +156,14 @@ RegionSet build_region_set(const RegionsConfig& config, const Model& model,
     r.tool = rc.tool;
     r.volume_override = rc.volume.value_or(0.0);
     r.convex = is_convex(rc.polygon);
+    r.bodies_mass = set.body_mass;
+    if (!rc.bodies.empty()) {
+      r.body_in.assign(model.bodies.size(), 0);
+      for (int b : rc.bodies) r.body_in.at(size_t(b)) = 1;
+      r.bodies_mass = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (!model.is_tool_node(int32_t(i)) && r.counts(P.body[i])) r.bodies_mass += P.mass[i];
+    }
     if (r.tool >= 0) {
       const Tool& tool = model.tools.at(size_t(r.tool));
       r.anchor = tool.nodes.front();
@@ -307,7 +315,9 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
   for (std::size_t r = 0; r < nr; ++r) {
     const RegionSet::Region& reg = set.regions[r];
     for (std::size_t i = 0; i < n; ++i) {
-      if (model.is_tool_node(int32_t(i)) || !box[r].contains(P.x[i], set.tolerance)) continue;
+      if (model.is_tool_node(int32_t(i)) || !reg.counts(P.body[i]) ||
+          !box[r].contains(P.x[i], set.tolerance))
+        continue;
       if (!point_in_polygon_tol(P.x[i], poly[r], set.tolerance)) continue;
       out[r].mass += P.mass[i];
       if (reg.groups.empty()) continue;
@@ -331,7 +341,7 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
     for (const Vec2& p : x) tb.add(p);
     const double rho = gauss_state[e][kDensityOffset];
     for (std::size_t r = 0; r < nr; ++r) {
-      if (!tb.overlaps(box[r])) continue;
+      if (!tb.overlaps(box[r]) || !set.regions[r].counts(P.body[t[0]])) continue;
       AreaMoments m;
       if (set.regions[r].convex && convex_contains(poly[r], x[0]) &&
           convex_contains(poly[r], x[1]) && convex_contains(poly[r], x[2])) {
@@ -349,7 +359,7 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
   for (std::size_t r = 0; r < nr; ++r) {
     RegionValues& v = out[r];
     const RegionSet::Region& reg = set.regions[r];
-    v.mass_fraction = set.body_mass > 0 ? v.mass / set.body_mass : 0.0;
+    v.mass_fraction = reg.bodies_mass > 0 ? v.mass / reg.bodies_mass : 0.0;
     v.fill_ratio = v.volume > 0 ? v.mesh_volume / v.volume : 0.0;
     v.mean_density = v.mesh_volume > 0 ? mesh_mass[r] / v.mesh_volume / units::g_per_cm3 : 0.0;
     for (std::size_t j = 0; j < reg.groups.size(); ++j) {

@@ -56,6 +56,9 @@ struct RegionSet {
     std::vector<int> groups;          // groups that track this region, in group order
     std::vector<uint8_t> in_tracked;  // per particle: member of one of those groups
     double tracked_mass = 0;          // t = 0 mass of the union of those groups
+    std::vector<uint8_t> body_in;     // per body: counts here; empty: every body
+    double bodies_mass = 0;           // mass of the counted bodies (mass_fraction's reference)
+    bool counts(int32_t body) const { return body_in.empty() || body_in[size_t(body)]; }
   };
   struct Group {
     std::string name;

@@ -131,8 +131,9 @@ std::vector<int> parse_track(Node& n, const std::vector<RegionConfig>& regions) 
 }
 
 void parse_regions(Node& root, const CaseConfig& c, RegionsConfig& out) {
-  std::vector<std::string> tool_names;
+  std::vector<std::string> tool_names, body_names;
   for (const ToolConfig& t : c.tools) tool_names.push_back(t.name);
+  for (const BodyConfig& b : c.bodies) body_names.push_back(b.name);
   for (Node& n : root.items("regions", false)) {
     RegionConfig r;
     r.json_path = n.path();
@@ -161,6 +162,20 @@ void parse_regions(Node& root, const CaseConfig& c, RegionsConfig& out) {
       r.tool = static_cast<int>(it - tool_names.begin());
     }
     r.volume = n.opt_number("volume", gt(0));
+    // Only these bodies count (e.g. the powder, not elastic tool bodies in the region).
+    if (const json* b = n.find("bodies")) {
+      if (!b->is_array() || b->empty())
+        fail(n.at("bodies"), "expected a non-empty array of body names, " + got(*b));
+      for (size_t k = 0; k < b->size(); ++k) {
+        const std::string name = as_string((*b)[k], index(n.at("bodies"), k));
+        const auto it = std::find(body_names.begin(), body_names.end(), name);
+        if (it == body_names.end())
+          fail(index(n.at("bodies"), k), "no body named '" + name + "' (bodies: " +
+                                             list(body_names) + ")" + suggestion(name, body_names));
+        r.bodies.push_back(static_cast<int>(it - body_names.begin()));
+      }
+      n.echo("bodies", *b);
+    }
     n.finish();
     out.regions.push_back(std::move(r));
   }

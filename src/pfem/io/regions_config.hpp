@@ -26,6 +26,7 @@ struct RegionConfig {
   std::string moves_with;                 // tool name; empty: the region is fixed
   int tool = -1;                          // index into CaseConfig::tools, -1 when fixed
   std::optional<double> volume;           // mm^3: replaces the region's own volume in fill_ratio
+  std::vector<int> bodies;                // indices into CaseConfig::bodies; empty: every body
 };
 
 // A set of body particles fixed at t = 0. Membership: all given criteria hold, i.e. the
