@@ -271,15 +271,17 @@ Z_DIE_BOTTOM = -20.0     # die and core rod reach 20 mm below the deep level (th
                          # stays inside the die); their bottom faces are the supports
 COVER_TOP = Z_COVER + 20.0   # the die cover is 20 mm thick above its face; its top is fixed
 TOOL_GROWTH, TOOL_MAX = 0.15, 6.0   # graded tool spacing: + 0.15 mm per mm, at most 6 mm
-INSET = 0.1              # mm: zone edges on a tool wall are drawn this far inside the cavity
+INSET = -0.05            # mm: zone edges on a tool wall are drawn this far past it (as the
+                         # rigid zones); the regions count only the powder (`bodies`)
 
 
 def deformable_zones(ch, g):
     """Zones 1-5 and the part at the end position of the rigid case (the deformable travels are
-    meant to reach the same part). Regions count every body's mesh and particles, tools
-    included, so an edge on a tool wall is drawn INSET inside the cavity (README, "Deformable
-    tools"); the cuts between zones are as in the rigid case. No region can move with a body,
-    so zone 5 is drawn at its end position too. g: the part's chamfered corners (radius)."""
+    meant to reach the same part). The regions count only the powder body (`bodies`), so an
+    edge on a tool wall is drawn -INSET past the wall like the rigid zones, and the tool bodies
+    there do not count (README, "Deformable tools"); the cuts between zones are as in the rigid
+    case. No region can move with a body, so zone 5 is drawn at its end position too.
+    g: the part's chamfered corners (radius)."""
     zc, zp, zr, zd = final_levels(STAGES_RIGID)
     d = INSET
     gb, gh = g
@@ -300,13 +302,14 @@ def deformable_zones(ch, g):
         rest = [q for q in part[k + 1:] if q[1] < zp]
         r_at = R2 - ch + math.sqrt(ch * ch - (zp - zc - ch) ** 2)
         part = part[:k] + [[r_at, zp]] + rest
+    powder = ["powder"]
     return [
-        {"name": "zone1", "polygon": zone1},
-        {"name": "zone2", "polygon": zone2},
-        {"name": "zone3", "rectangle": [R2, zr, R3, zc]},
-        {"name": "zone4", "polygon": zone4},
-        {"name": "zone5", "polygon": zone5},
-        {"name": "part", "polygon": offset_polygon(part, [d] * len(part))},
+        {"name": "zone1", "polygon": zone1, "bodies": powder},
+        {"name": "zone2", "polygon": zone2, "bodies": powder},
+        {"name": "zone3", "rectangle": [R2, zr, R3, zc], "bodies": powder},
+        {"name": "zone4", "polygon": zone4, "bodies": powder},
+        {"name": "zone5", "polygon": zone5, "bodies": powder},
+        {"name": "part", "polygon": offset_polygon(part, [d] * len(part)), "bodies": powder},
     ]
 
 
