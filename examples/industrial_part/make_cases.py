@@ -334,6 +334,11 @@ def graded(x0, y0, x1, y1, smin):
     return {"segment": [x0, y0, x1, y1], "min": smin, "growth": TOOL_GROWTH, "max": TOOL_MAX}
 
 
+def with_newton(case, **options):
+    case["newton"].update(options)
+    return case
+
+
 def make_deformable_case(title, h, dt, vtu_every=10):
     """The rigid case with the die, core rod with cover and both punches as linear elastic
     particle bodies (Cuadro 4.8), driven by displacement tables on their far faces (Cuadro 4.6
@@ -471,6 +476,11 @@ def main():
         "industrial_part_coarse.json": make_case(
             "industrial part, rigid tools, coarse (SPEC 7.3)", COARSE_H, STAGES_RIGID,
             end / COARSE_INC, vtu_every=10),
+        # mesh check of the coarse case: h = 1.4 mm (README, Results); it needs up to 60 Newton
+        # iterations in the last milliseconds of stage 3
+        "industrial_part_medium.json": with_newton(make_case(
+            "industrial part, rigid tools, medium mesh h = 1.4 mm (SPEC 7.3)", 1.4, STAGES_RIGID,
+            end / COARSE_INC, vtu_every=10), max_iterations=60),
         "industrial_part_deformable.json": make_deformable_case(
             "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, stage_dt),
         "industrial_part_deformable_coarse.json": make_deformable_case(
