@@ -800,16 +800,19 @@ StepReport Simulation::advance(double dt) {
       report.message = "non-finite residual";
       return report;
     }
+    // Force the frozen contact states add to the laws' own, relative to the force scale.
+    const double frozen_rel = frozen_force2 == 0 ? 0.0
+                              : ref > 0          ? std::sqrt(frozen_force2) / ref
+                                                 : std::numeric_limits<double>::infinity();
     if (config_.newton.trace)
       std::fprintf(stderr,
                    "newton: t = %.9g dt = %.3g it %d: residual %.3e correction %.3e contacts "
                    "%zu active %zu sliding, penetration change %.3e%s\n",
                    time_ + dt, dt, it, rel_res, report.displacement, cstats.active,
                    cstats.sliding, pen_change_,
-                   freeze_contacts ? fmt::format(", contacts frozen (add {:.3e})",
-                                                 ref > 0 ? std::sqrt(frozen_force2) / ref : 0.0)
-                                         .c_str()
-                                   : "");
+                   freeze_contacts
+                       ? fmt::format(", contacts frozen (add {:.3e})", frozen_rel).c_str()
+                       : "");
     const bool res_ok = rel_res <= config_.newton.residual_tolerance || res < 1e-300;
     const bool du_ok = it > 1 && report.displacement <= config_.newton.displacement_tolerance &&
                        rel_res <= std::sqrt(config_.newton.residual_tolerance);
@@ -823,8 +826,7 @@ StepReport Simulation::advance(double dt) {
     // Third norm (Cuadros 3.9/3.12/3.14): the penetration must have settled, relative to h.
     const bool pen_ok = pen_change_ <= config_.newton.penetration_tolerance;
     // Frozen contact states: the step stands only if the laws' own residual is small too.
-    const bool frozen_ok =
-        std::sqrt(frozen_force2) <= std::sqrt(config_.newton.residual_tolerance) * ref;
+    const bool frozen_ok = frozen_rel <= std::sqrt(config_.newton.residual_tolerance);
     if (!linearised && (res_ok || du_ok || roundoff || dofs.n_free == 0) && pen_ok && frozen_ok) {
       report.converged = true;
       break;
@@ -842,8 +844,7 @@ StepReport Simulation::advance(double dt) {
       if (!frozen_ok)
         report.message += fmt::format(
             "; the frozen contact states add {:.3e} to it, above the accepted {:.3e}",
-            ref > 0 ? std::sqrt(frozen_force2) / ref : 0.0,
-            std::sqrt(config_.newton.residual_tolerance));
+            frozen_rel, std::sqrt(config_.newton.residual_tolerance));
       return report;
     }
     const auto t_solve = Clock::now();
