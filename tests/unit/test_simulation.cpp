@@ -27,6 +27,17 @@ json block_case(const std::string& analysis, const std::string& scheme) {
   })");
 }
 
+// The InputError message of building the case's Simulation; "<accepted>" when none is thrown.
+std::string construction_error(const json& j) {
+  const CaseConfig cfg = parse_case(j);
+  try {
+    Simulation sim(cfg, build_model(cfg));
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "<accepted>";
+}
+
 }  // namespace
 
 TEST(Simulation, LumpedMassesSumToBodyMass) {
@@ -83,15 +94,9 @@ TEST(Simulation, EdgeLoadOnNoBoundaryEdgeIsAnInputError) {
   j["loads"] = json::parse(R"([{"type": "pressure", "select": {"box": [1.2, 1.2, 5.2, 1.8]},
                                 "value": 1.0}])");
   j["bodies"][0]["geometry"]["fill"] = "regular";
-  const CaseConfig cfg = parse_case(j);
-  try {
-    Simulation sim(cfg, build_model(cfg));
-    FAIL() << "a load on no boundary edge was accepted";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("loads[0].select"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("no such edge"), std::string::npos) << msg;
-  }
+  const std::string msg = construction_error(j);
+  EXPECT_NE(msg.find("loads[0].select"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("no such edge"), std::string::npos) << msg;
   j["loads"][0]["select"] = json::parse(R"({"segment": [1, 3, 5, 3]})");
   const CaseConfig ok = parse_case(j);
   EXPECT_NO_THROW(Simulation(ok, build_model(ok)));
@@ -102,15 +107,9 @@ TEST(Simulation, ContactPartnersOverlappingAtStartAreAnInputError) {
   j["bodies"].push_back(json::parse(R"({"name": "top", "material": "m",
       "geometry": {"rectangle": [2.0, 2.0, 4.0, 4.0], "spacing": 0.5}})"));
   j["contact"] = json::parse(R"({"pairs": [{"bodies": ["b", "top"]}]})");
-  const CaseConfig cfg = parse_case(j);
-  try {
-    Simulation sim(cfg, build_model(cfg));
-    FAIL() << "overlapping contact partners were accepted";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("contact.pairs[0]"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("overlap"), std::string::npos) << msg;
-  }
+  const std::string msg = construction_error(j);
+  EXPECT_NE(msg.find("contact.pairs[0]"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("overlap"), std::string::npos) << msg;
   // Moved up to touch (bottom of "top" on the top of "b" at y = 3): accepted.
   j["bodies"][1]["geometry"]["rectangle"] = json::parse("[2.0, 3.0, 4.0, 5.0]");
   const CaseConfig ok = parse_case(j);

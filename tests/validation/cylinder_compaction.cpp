@@ -325,6 +325,18 @@ void check_mass_balance(validation::ResultTable& table, const CompactionRun& r,
                               r.stages.back().mean_density, kRhoEnd, 0.005));
 }
 
+// Checks 1-3 of a frictionless run: mass balance, homogeneous density (std / mean < 1 %), and
+// the lower / upper punch force ratio above 0.95 along the whole curve.
+void check_frictionless(validation::ResultTable& table, const CompactionRun& r,
+                        const std::string& tag) {
+  check_mass_balance(table, r, tag);
+  double worst_std = 0;
+  for (const Stage& s : r.stages) worst_std = std::max(worst_std, s.std_density);
+  EXPECT_TRUE(table.check_abs(tag + "max std / mean of the particle density", worst_std, 0.0, 0.01));
+  EXPECT_GT(min_ratio(r), 0.95) << tag << "lower / upper punch force ratio";
+  table.note(tag + "min lower / upper punch force ratio", min_ratio(r));
+}
+
 }  // namespace
 
 TEST(Validation, CylinderCompaction) {
@@ -334,12 +346,7 @@ TEST(Validation, CylinderCompaction) {
   ASSERT_TRUE(r.completed) << r.message;
   ASSERT_FALSE(r.stages.empty());
   write_curve(r, "pressure_density.csv");
-  check_mass_balance(table, r, "");
-  double worst_std = 0;
-  for (const Stage& s : r.stages) worst_std = std::max(worst_std, s.std_density);
-  EXPECT_TRUE(table.check_abs("max std / mean of the particle density", worst_std, 0.0, 0.01));
-  EXPECT_GT(min_ratio(r), 0.95) << "lower / upper punch force ratio";
-  table.note("min lower / upper punch force ratio", min_ratio(r));
+  check_frictionless(table, r, "");
   table.note("final upper punch pressure [MPa]", r.stages.back().f_upper / (M_PI * kR * kR));
 }
 
@@ -357,12 +364,7 @@ TEST(Validation, CylinderCompactionImplex) {
   const CompactionRun x = run_compaction(false, true);
   table.note("implex: run time [s]", x.seconds);
   ASSERT_TRUE(x.completed) << x.message;
-  check_mass_balance(table, x, "implex: ");
-  double worst_std = 0;
-  for (const Stage& s : x.stages) worst_std = std::max(worst_std, s.std_density);
-  EXPECT_TRUE(table.check_abs("implex: max std / mean of the particle density", worst_std, 0.0, 0.01));
-  EXPECT_GT(min_ratio(x), 0.95) << "lower / upper punch force ratio";
-  table.note("implex: min lower / upper punch force ratio", min_ratio(x));
+  check_frictionless(table, x, "implex: ");
   double gap[3] = {0, 0, 0};
   for (int level = 0; level < 3; ++level) {
     const int n = kIncrements << level;
