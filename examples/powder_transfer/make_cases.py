@@ -35,11 +35,14 @@ def case(coarse, wp=10.0):
     c = {}
     c["title"] = ("powder transfer, %s (SPEC 7.2): chamber transport, half model, die 50 x 100 mm, "
                   "chamber 30 mm, punches down 50 mm at 50 mm/s" % ("coarse" if coarse else "full resolution"))
-    c["analysis"] = {"type": "plane_strain", "thickness": 1.0}
+    # Jaumann rate: the powder under a punch carries more than its shear modulus (README).
+    c["analysis"] = {"type": "plane_strain", "thickness": 1.0, "stress_rate": "jaumann"}
     c["gravity"] = [0.0, -9810.0]
     c["time"] = {"scheme": "bossak", "dt": 0.0005 if coarse else 0.00025, "end_time": T_END,
-                 "rayleigh": {"mass": 10.0}}
+                 "rayleigh": {"mass": 10.0, "stiffness": 0.001}}
     c["newton"] = {"line_search": True}
+    # Elements the remeshing leaves unchanged keep their state (no smoothing jump; README).
+    c["remeshing"] = {"keep_element_state": True}
     c["materials"] = {"sand": {"type": "powder_flow", "E": 0.1, "nu": 0.3, "density": 1.58,
                                "reference_density": 2.65, "b1": 2.2, "b2": 1e-05,
                                "s1_coefficient": 0.0075, "s1_exponent": 5.2, "s2": 1.0,

@@ -2,6 +2,7 @@
 // every friction law against finite differences, and the interface-mesh construction.
 #include "pfem/contact/interface_kernel.hpp"
 #include "pfem/contact/interface_mesh.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -54,14 +55,8 @@ void expect_tangent_matches_fd(const InterfaceElement& el, const ContactPairConf
   };
   const InterfaceResponse r = response(du);
   ASSERT_TRUE(r.active) << what;
-  Mat6 fd;
-  const double h = 1e-8;
-  for (int k = 0; k < 6; ++k) {
-    Vec6 up = du, um = du;
-    up[k] += h;
-    um[k] -= h;
-    fd.col(k) = (response(up).force - response(um).force) / (2 * h);
-  }
+  const Mat6 fd =
+      test::fd_jacobian([&](const Vec6& d) { return Vec6(response(d).force); }, du, 1e-8);
   EXPECT_LT((r.tangent - fd).norm(), 1e-6 * r.tangent.norm()) << what;
 }
 

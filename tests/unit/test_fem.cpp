@@ -4,6 +4,7 @@
 #include "pfem/material/linear_elastic.hpp"
 #include "pfem/solver/sparse_system.hpp"
 #include "pfem/transfer/state_transfer.hpp"
+#include "test_support.hpp"
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -83,15 +84,8 @@ TEST(TriangleKernel, TangentMatchesFiniteDifferences) {
     for (int k = 0; k < 6; ++k) du[k] = U(rng);
     Mat6 K;
     element_force(g, du, type, mat, s0, &K);
-    Mat6 Kfd;
-    const double h = 1e-7;
-    for (int k = 0; k < 6; ++k) {
-      Vec6 up = du, um = du;
-      up[k] += h;
-      um[k] -= h;
-      Kfd.col(k) = (element_force(g, up, type, mat, s0) - element_force(g, um, type, mat, s0)) /
-                   (2 * h);
-    }
+    const Mat6 Kfd = test::fd_jacobian(
+        [&](const Vec6& u) { return element_force(g, u, type, mat, s0); }, du, 1e-7);
     EXPECT_LT((K - Kfd).norm() / K.norm(), 1e-6) << "type " << int(type);
     EXPECT_LT((K - K.transpose()).norm() / K.norm(), 1e-12);
   }
@@ -119,6 +113,95 @@ TEST(TriangleKernel, RigidRotationIsStressFreeAndObjective) {
   EXPECT_NEAR(s[1], expected(1, 1), 1e-12);
   EXPECT_NEAR(s[3], expected(0, 1), 1e-12);
   EXPECT_NEAR(s[2], 2.0, 1e-12);
+}
+
+// Engine's step stress of one elastic triangle: material update, stress-rate term, S and tangent.
+struct StepStress {
+  StepDeformation d;
+  Voigt S, sigma;
+  Mat6 K;
+};
+StepStress step_stress(const TriangleGeometry& g, const Vec6& du, const LinearElastic& mat,
+                       const StateVec& s0) {
+  StepStress r;
+  r.d = step_deformation(g, du, AnalysisType::PlaneStrain);
+  MaterialPointInput in{r.d.E, &s0, 1.0, r.d.J};
+  MaterialPointOutput out;
+  mat.update(in, out);
+  kirchhoff_rate_correction(stress_of(s0), r.d.E, out.S, out.tangent);
+  r.S = out.S;
+  r.sigma = push_forward(out.S, r.d);
+  r.K = tangent_stiffness(g, strain_operator(g, r.d, AnalysisType::PlaneStrain), out.tangent,
+                          out.S, AnalysisType::PlaneStrain);
+  return r;
+}
+
+// Jaumann rate of the Kirchhoff stress (tau_dot - w tau + tau w = C : d): a hydrostatic
+// pre-stress -p is only rotated, so the incremental shear stiffness is mu whatever p. The
+// second variation of the step energy for the simple-shear field du = gamma (y e_x) is exactly
+// mu gamma^2 w (the stress-rate term +p gamma^2 cancels the initial-stress term -p gamma^2). With
+// sigma_n read as a PK2 stress (Truesdell rate with constant C) it was (mu - p) gamma^2 w: with
+// p > mu the element lost its shear stiffness (the powder under a punch with E = 0.1 MPa).
+TEST(TriangleKernel, HydrostaticPreStressDoesNotChangeTheShearStiffness) {
+  const double E = 0.1, nu = 0.3, mu = E / (2 * (1 + nu));
+  const LinearElastic mat(E, nu, 1e-9);
+  const TriangleGeometry g = triangle_geometry(kTri, AnalysisType::PlaneStrain, 1.0);
+  Vec6 mode;
+  for (int a = 0; a < 3; ++a) mode.segment<2>(2 * a) = Vec2(kTri[a].y(), 0.0);
+  for (double p : {0.0, 0.5 * mu, 2 * mu, 10 * mu}) {
+    StateVec s0 = StateVec::Zero();
+    s0.segment<4>(0) << -p, -p, -p, 0.0;
+    const StepStress r = step_stress(g, Vec6::Zero(), mat, s0);
+    // Both numbers are exact sums of a few products: 1e-12 relative is round-off.
+    EXPECT_NEAR(mode.dot(r.K * mode), mu * g.weight, 1e-12 * mu * g.weight) << "p = " << p;
+    EXPECT_LT((r.K - r.K.transpose()).norm(), 1e-14 * r.K.norm());
+  }
+}
+
+// A finite isochoric stretch F = diag(l, 1/l) of a body under hydrostatic pre-stress -p: the
+// rotated Kirchhoff stress is -p + C : E, so (J = 1, R = I) sigma_xx - sigma_yy = 2 mu (Exx - Eyy)
+// and the mean in-plane stress is -p + (lambda + mu)(Exx + Eyy). The step form
+// S = tau^ - (sigma_n E + E sigma_n) agrees to O((p + E) |E|^2); with |E| = 1e-3 the tolerance
+// 10 (p + E) |E|^2 keeps a factor ~3 over that bound. The Truesdell reading adds -2 p (Exx - Eyy)
+// to the difference (here 8 mu |E|, 30 times the tolerance).
+TEST(TriangleKernel, IsochoricStretchUnderPressureGivesTheElasticDeviator) {
+  const double E = 0.1, nu = 0.3, mu = E / (2 * (1 + nu)), lambda = 2 * mu * nu / (1 - 2 * nu);
+  const LinearElastic mat(E, nu, 1e-9);
+  const TriangleGeometry g = triangle_geometry(kTri, AnalysisType::PlaneStrain, 1.0);
+  const double l = 1.001, p = 2 * mu;
+  Vec6 du;
+  for (int a = 0; a < 3; ++a)
+    du.segment<2>(2 * a) = Vec2((l - 1) * kTri[a].x(), (1 / l - 1) * kTri[a].y());
+  StateVec s0 = StateVec::Zero();
+  s0.segment<4>(0) << -p, -p, -p, 0.0;
+  const StepStress r = step_stress(g, du, mat, s0);
+  ASSERT_NEAR(r.d.J, 1.0, 1e-15);
+  const double Exx = 0.5 * (l * l - 1), Eyy = 0.5 * (1 / (l * l) - 1);
+  const double tol = 10 * (p + E) * Exx * Exx;
+  EXPECT_NEAR(r.sigma[0] - r.sigma[1], 2 * mu * (Exx - Eyy), tol);
+  EXPECT_NEAR(0.5 * (r.sigma[0] + r.sigma[1]), -p + (lambda + mu) * (Exx + Eyy), tol);
+  EXPECT_NEAR(r.sigma[2], -p + lambda * (Exx + Eyy), tol);
+  EXPECT_NEAR(r.sigma[3], 0.0, 1e-15);
+}
+
+// The stress-rate term is part of S(E): the engine's tangent (material tangent plus the term,
+// plus the initial-stress part) must still match finite differences of the internal force.
+TEST(TriangleKernel, TangentWithStressRateTermMatchesFiniteDifferences) {
+  const LinearElastic mat(0.1, 0.3, 1e-9);
+  const TriangleGeometry g = triangle_geometry(kTri, AnalysisType::PlaneStrain, 1.0);
+  StateVec s0 = StateVec::Zero();
+  s0.segment<4>(0) << -0.07, -0.12, -0.05, 0.03;
+  Vec6 du;
+  du << 0.01, -0.02, 0.03, 0.015, -0.01, 0.02;
+  auto force = [&](const Vec6& u) {
+    const StepStress r = step_stress(g, u, mat, s0);
+    return Vec6(internal_force(g, strain_operator(g, r.d, AnalysisType::PlaneStrain), r.S));
+  };
+  const Mat6 K = step_stress(g, du, mat, s0).K;
+  const Mat6 Kfd = test::fd_jacobian(force, du, 1e-6);
+  // f is a cubic polynomial in du: central differences are exact up to h^2 |f'''| ~ 1e-12
+  // relative; round-off 1e-16 / h ~ 1e-10.
+  EXPECT_LT((K - Kfd).norm() / K.norm(), 1e-7);
 }
 
 TEST(TriangleKernel, VonMises) {
@@ -198,6 +281,24 @@ TEST(StateTransfer, CategoricalComponentsAreCopiedNotAveraged) {
   EXPECT_EQ(out[1][k], 3.0);  // only in element 0
   EXPECT_EQ(out[2][k], 4.0);
   EXPECT_EQ(out[3][k], 4.0);
+}
+
+// remeshing.keep_element_state: a triangle of the new mesh with the same particles in the same
+// order as an old one gets that element's state back; a new triangle keeps the interpolated one,
+// and so does a triangle with the same particles in the other orientation (not the same element).
+TEST(StateTransfer, SurvivingElementsKeepTheirState) {
+  // Old mesh of a square 0-1-2-3 with the diagonal 0-2, in an unsorted order; new mesh: one of
+  // the old triangles, a flipped diagonal 1-3, and a re-oriented copy of the other old one.
+  const std::vector<Triangle> old_tris = {{0, 2, 3}, {0, 1, 2}};
+  const std::vector<StateVec> old_states = {StateVec::Constant(7), StateVec::Constant(5)};
+  const std::vector<Triangle> tris = {{0, 1, 2}, {1, 3, 0}, {0, 3, 2}};
+  std::vector<StateVec> gauss(3, StateVec::Constant(-1));  // "interpolated"
+  EXPECT_EQ(keep_surviving_states(old_tris, old_states, tris, gauss), 1u);
+  EXPECT_EQ(gauss[0], StateVec::Constant(5));
+  EXPECT_EQ(gauss[1], StateVec::Constant(-1));
+  EXPECT_EQ(gauss[2], StateVec::Constant(-1));
+  // No old mesh: nothing kept.
+  EXPECT_EQ(keep_surviving_states({}, {}, tris, gauss), 0u);
 }
 
 TEST(SparseSystem, AssemblyMatchesDenseAndSolversAgree) {

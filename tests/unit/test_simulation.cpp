@@ -254,3 +254,149 @@ TEST(Simulation, PowderDenserThanFullDensityIsWarnedAbout) {
   ASSERT_TRUE(esim.advance(0.001).converged);
   EXPECT_TRUE(esim.warnings().empty()) << esim.warnings().front();
 }
+
+// remeshing.keep_element_state. A punch presses half of the top of an elastic block, so the
+// Gauss-point stresses differ from element to element; then the load is held. Interpolating the
+// remeshed elements' states from the particles smooths that field, which is then out of
+// balance: the held step moves the particles. With the option, every element that the
+// remeshing did not change keeps its own state, and the held step starts in equilibrium
+// wherever the connectivity is unchanged.
+TEST(Simulation, KeptElementStatesAvoidTheRemeshingJump) {
+  auto held_step_motion = [](bool keep, std::size_t* kept, std::size_t* elements) {
+    json j = block_case("plane_strain", "quasi_static");
+    j["boundary_conditions"] = json::parse(R"([
+      {"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"},
+      {"select": {"segment": [1, 3, 3, 3]}, "type": "displacement", "components": ["y"],
+       "table": [[0, 0], [0.001, -0.02], [0.002, -0.02]]}])");
+    j["time"]["end_time"] = 0.002;
+    j["newton"] = {{"line_search", true}};
+    j["remeshing"] = {{"keep_element_state", keep}};
+    const CaseConfig cfg = parse_case(j);
+    Simulation sim(cfg, build_model(cfg));
+    StepReport r = sim.advance(0.001);
+    EXPECT_TRUE(r.converged) << r.message;
+    const std::vector<Vec2> x1 = sim.model().particles.x;
+    r = sim.advance(0.001);
+    EXPECT_TRUE(r.converged) << r.message;
+    *kept = sim.kept_elements();
+    *elements = sim.triangles().size();
+    double motion = 0;
+    for (std::size_t i = 0; i < x1.size(); ++i)
+      motion = std::max(motion, (sim.model().particles.x[i] - x1[i]).norm());
+    return motion;
+  };
+  std::size_t kept = 0, elements = 0, kept_off = 0, elements_off = 0;
+  const double with_keep = held_step_motion(true, &kept, &elements);
+  const double without = held_step_motion(false, &kept_off, &elements_off);
+  // Measured: 96 of 96 elements kept; held-step motion 0 with the option, 3.0e-3 mm without.
+  EXPECT_EQ(kept_off, 0u);
+  // The punch moves particles by up to 0.02 mm; remeshing the jittered block keeps most elements.
+  EXPECT_GT(kept, elements / 2) << kept << " of " << elements;
+  // The held step: the interpolated field relaxes by a visible amount, the kept one (all or
+  // nearly all elements) by far less.
+  EXPECT_GT(without, 1e-5) << without;
+  EXPECT_LT(with_keep, 1e-2 * without) << with_keep << " vs " << without;
+}
+
+// A step that inverts an element says which one and how it compares with the particle spacing:
+// a crushed (tiny) element and a normal one hit by a large correction call for different fixes.
+TEST(Simulation, InvertedElementIsLocatedInTheMessage) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["bodies"][0]["geometry"]["fill"] = "regular";
+  // The top edge is pushed through the bottom one in a single step.
+  j["boundary_conditions"] = json::parse(R"([
+    {"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"},
+    {"select": {"segment": [1, 3, 5, 3]}, "type": "displacement", "components": ["y"],
+     "value": [-4.0]}])");
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  const StepReport r = sim.advance(0.001);
+  ASSERT_FALSE(r.converged);
+  EXPECT_NE(r.message.find("inverted element in Newton iteration"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("of body 'b' at ("), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find(" h^2, largest node increment "), std::string::npos) << r.message;
+}
+
+// analysis.stress_rate. Simple shear of a block under a hydrostatic pre-stress -p, every
+// particle prescribed to the affine field u = (gamma y, 0) in one increment (no equations left).
+// "jaumann" (Jaumann rate of the Kirchhoff stress, fem/triangle_kernel.hpp): the pressure is only
+// rotated, so every Gauss point gets sigma_xy = mu gamma and keeps sigma_xx = sigma_yy = -p, up
+// to O((p + mu) gamma^2); the tolerance 3 (p + mu) gamma^2 is 0.9 % of mu gamma at gamma = 1e-3.
+// The default "truesdell" (sigma_n + C:E pushed forward with F) gives (mu - p) gamma: with p = 2 mu
+// the shear stress has the wrong sign, which is how the soft powder under a punch (E = 0.1 MPa,
+// 0.04-0.07 MPa under the face) loses its shear stiffness.
+TEST(Simulation, SimpleShearUnderPressureFollowsTheChosenStressRate) {
+  for (const char* rate : {"jaumann", "truesdell"}) {
+    json j = block_case("plane_strain", "quasi_static");
+    j["analysis"]["stress_rate"] = rate;
+    j["bodies"][0]["geometry"]["fill"] = "regular";
+    const double E = 100.0, nu = 0.3, mu = E / (2 * (1 + nu)), p = 2 * mu, gamma = 1e-3;
+    j["time"]["end_time"] = 0.001;
+    j["initial_conditions"] =
+        json::array({{{"select", {{"body", "b"}}}, {"stress", {-p, -p, -p, 0.0}}}});
+    json bcs = json::array();
+    for (int row = 0; row <= 6; ++row) {
+      const double y = 0.5 * row;
+      bcs.push_back({{"type", "displacement"},
+                     {"select", {{"segment", {1.0, y, 5.0, y}}}},
+                     {"table", {{0.0, 0.0, 0.0}, {0.001, gamma * y, 0.0}}}});
+    }
+    j["boundary_conditions"] = bcs;
+    const CaseConfig cfg = parse_case(j);
+    Simulation sim(cfg, build_model(cfg));
+    std::size_t prescribed = 0;
+    for (const auto& d : sim.model().dirichlet) prescribed += d.particles.size();
+    ASSERT_EQ(prescribed, sim.model().particles.size());  // the field is affine everywhere
+    ASSERT_TRUE(sim.advance(0.001).converged);
+    const double tol = 3 * (p + mu) * gamma * gamma;
+    const double shear = std::string(rate) == "jaumann" ? mu * gamma : (mu - p) * gamma;
+    ASSERT_FALSE(sim.gauss_state().empty());
+    for (const StateVec& s : sim.gauss_state()) {
+      EXPECT_NEAR(s[3], shear, tol) << rate;
+      EXPECT_NEAR(s[0], -p, tol) << rate;
+      EXPECT_NEAR(s[1], -p, tol) << rate;
+    }
+  }
+}
+
+// Stiffness-proportional Rayleigh damping, C = b K. An elastic block in uniaxial strain (bottom
+// fixed, sides on rollers) is stretched at a constant rate: top speed V, every particle starting
+// on the affine velocity field V y / H, so the motion stays affine with no acceleration. The
+// damping force on the top is then b k V with k = M A / H (M = E (1 - nu) / ((1 + nu)(1 - 2 nu)),
+// A = width x thickness): the top reaction with b minus the one without is b M A V / H. The
+// tolerance 0.5 % covers the geometric nonlinearity (strains up to 0.2 %).
+TEST(Simulation, StiffnessDampingForceIsBTimesTheStiffnessTimesTheVelocity) {
+  const double E = 100.0, nu = 0.3, H = 3.0, A = 4.0 * 2.0, V = 1.0, b = 1e-4;
+  auto top_reaction = [&](double damping) {
+    json j = block_case("plane_strain", "newmark");
+    j["bodies"][0]["geometry"]["fill"] = "regular";
+    j["time"]["rayleigh"] = {{"stiffness", damping}};
+    j["boundary_conditions"] = json::parse(R"([
+      {"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"},
+      {"select": {"segment": [1, 0, 1, 3]}, "type": "fixed", "components": ["x"]},
+      {"select": {"segment": [5, 0, 5, 3]}, "type": "fixed", "components": ["x"]},
+      {"select": {"segment": [1, 3, 5, 3]}, "type": "velocity", "components": ["y"],
+       "value": [1.0]}])");
+    json ics = json::array();
+    for (int row = 0; row <= 6; ++row) {
+      const double y = 0.5 * row;
+      ics.push_back({{"select", {{"box", {0.9, y - 0.1, 5.1, y + 0.1}}}},
+                     {"velocity", {0.0, V * y / H}}});
+    }
+    j["initial_conditions"] = ics;
+    const CaseConfig cfg = parse_case(j);
+    Simulation sim(cfg, build_model(cfg));
+    for (int k = 0; k < 5; ++k) {
+      const StepReport r = sim.advance(0.001);
+      EXPECT_TRUE(r.converged) << r.message;
+    }
+    return sim.reactions()[3].y();
+  };
+  const double M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu));
+  const double expected = b * M * A * V / H;
+  const double damped = top_reaction(b), undamped = top_reaction(0.0);
+  EXPECT_NEAR(damped - undamped, expected, 5e-3 * expected)
+      << "damped " << damped << ", undamped " << undamped;
+  // The elastic part, for scale: M A (V t) / H at t = 5 ms.
+  EXPECT_NEAR(undamped, M * A * V * 0.005 / H, 5e-3 * M * A * V * 0.005 / H);
+}

@@ -14,6 +14,20 @@
 
 namespace pfem::test {
 
+// Central-difference Jacobian of a force f(du) of a 3-node element: column k is
+// (f(du + h e_k) - f(du - h e_k)) / 2h. The tangent tests compare it with the analytic one.
+template <class Force>
+Mat6 fd_jacobian(const Force& f, const Vec6& du, double h) {
+  Mat6 J;
+  for (int k = 0; k < 6; ++k) {
+    Vec6 up = du, um = du;
+    up[k] += h;
+    um[k] -= h;
+    J.col(k) = (f(up) - f(um)) / (2 * h);
+  }
+  return J;
+}
+
 // <tmp>/pfem_test_<tag>_<pid>, created on first use.
 inline std::filesystem::path scratch_dir(const std::string& tag) {
   const std::filesystem::path d = std::filesystem::temp_directory_path() /

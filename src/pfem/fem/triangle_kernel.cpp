@@ -84,6 +84,26 @@ Mat6 tangent_stiffness(const TriangleGeometry& g, const StrainOperator& B, const
   return K;
 }
 
+Mat4 kirchhoff_rate_tangent(const Voigt& s) {
+  // -(sigma dE + dE sigma) in Voigt form: E = [Exx Eyy Ezz 2Exy] in, [xx yy zz xy] out.
+  Mat4 G = Mat4::Zero();
+  G(0, 0) = -2 * s[0];
+  G(0, 3) = -s[3];
+  G(1, 1) = -2 * s[1];
+  G(1, 3) = -s[3];
+  G(2, 2) = -2 * s[2];
+  G(3, 0) = -s[3];
+  G(3, 1) = -s[3];
+  G(3, 3) = -0.5 * (s[0] + s[1]);
+  return G;
+}
+
+void kirchhoff_rate_correction(const Voigt& sigma_c, const Voigt& E, Voigt& S, Mat4& tangent) {
+  const Mat4 G = kirchhoff_rate_tangent(sigma_c);
+  S += G * E;
+  tangent += G;
+}
+
 Voigt push_forward(const Voigt& S, const StepDeformation& d) {
   Mat2 S2;
   S2 << S[0], S[3], S[3], S[1];

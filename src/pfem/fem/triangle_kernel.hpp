@@ -48,6 +48,21 @@ inline Vec6 internal_force(const TriangleGeometry& g, const StrainOperator& B, c
 Mat6 tangent_stiffness(const TriangleGeometry& g, const StrainOperator& B, const Mat4& C,
                        const Voigt& S, AnalysisType type);
 
+// Stress rate of the step (SPEC §3: rotate with the incremental rotation). A material returns its
+// stress tau^ of the step in the t_n frame, e.g. tau^ = sigma_n + C : E. Read as a 2nd
+// Piola-Kirchhoff stress and pushed forward with F (F tau^ F^T / J), the carried stress would
+// follow the Truesdell rate with constant moduli: a pressure p then changes the incremental
+// response by terms of order p (the transverse wave modulus becomes mu + sigma_nn, so a powder with
+// E = 0.1 MPa under a punch loses ellipticity once its compression exceeds the shear modulus).
+// Instead tau^ is the step-relative Kirchhoff stress rotated back, tau_{n+1} = R tau^ R^T: the
+// Jaumann rate tau_dot - w tau + tau w = C : d, in which a pressure is only rotated. Its PK2
+// stress is S = U^-1 tau^ U^-1 = tau^ - (sigma_c E + E sigma_c) + O(|E|^2), sigma_c the stress the
+// material carries through the step (its S at E = 0: sigma_n for elasticity, the relaxed stress
+// for the flow model). This function adds that term to S and to its tangent (dE -> -(sigma_c dE +
+// dE sigma_c), symmetric). A rigid rotation (E = 0) is unaffected.
+void kirchhoff_rate_correction(const Voigt& sigma_c, const Voigt& E, Voigt& S, Mat4& tangent);
+Mat4 kirchhoff_rate_tangent(const Voigt& sigma_c);  // the map dE -> -(sigma_c dE + dE sigma_c)
+
 // Cauchy stress at t_{n+1}: sigma = F S F^T / J (Voigt, with sigma_zz = F33^2 S_zz / J).
 Voigt push_forward(const Voigt& S, const StepDeformation& d);
 

@@ -227,6 +227,7 @@ void parse_analysis(Node n, CaseConfig& c) {
   const auto type = n.choice_or("type", "plane_strain", {"plane_strain", "axisymmetric"});
   c.analysis = type == "axisymmetric" ? AnalysisType::Axisymmetric : AnalysisType::PlaneStrain;
   c.thickness = n.number_or("thickness", 1.0, gt(0));
+  c.jaumann_rate = n.choice_or("stress_rate", "truesdell", {"truesdell", "jaumann"}) == "jaumann";
   n.finish();
 }
 
@@ -302,6 +303,7 @@ void parse_remeshing(Node n, RemeshConfig& r, std::vector<std::string>& warnings
                        "values of 1.2-1.4 are usual");
   r.every = static_cast<int>(n.integer_or("every", 1, 0, INT_MAX));
   r.smoothing = n.choice_or("smoothing", "incremental", {"incremental", "total"});
+  r.keep_element_state = n.flag_or("keep_element_state", false);
   n.finish();
 }
 

@@ -171,6 +171,9 @@ struct RemeshConfig {
   double alpha = 1.2;                         // alpha-shape parameter (SPEC §2)
   int every = 1;                              // remesh every N increments; 0 = never (t=0 mesh kept)
   std::string smoothing = "incremental";      // incremental | total
+  // An element of the new mesh with the same three particles as one of the old mesh keeps that
+  // element's Gauss-point state instead of the average of its nodes (no remeshing jump there).
+  bool keep_element_state = false;
 };
 
 struct ProbeConfig {
@@ -249,6 +252,9 @@ struct CaseConfig {
   std::string source_path;                    // the case file, for relative paths
   AnalysisType analysis = AnalysisType::PlaneStrain;
   double thickness = 1.0;                     // mm, plane strain out-of-plane thickness
+  // Objective stress rate of the update (docs/theory.md §2): false = push-forward of
+  // sigma_n + C:E (Truesdell rate with constant moduli), true = Jaumann rate of the Kirchhoff stress.
+  bool jaumann_rate = false;
   Vec2 gravity = Vec2::Zero();                // mm/s^2
   TimeConfig time;
   NewtonConfig newton;

@@ -28,6 +28,12 @@ class Material {
   virtual ~Material() = default;
   virtual std::string type() const = 0;
   virtual void update(const MaterialPointInput& in, MaterialPointOutput& out) const = 0;
+  // Stress the material carries through an increment from state_n, i.e. its S at E = 0 on the
+  // branch of its elastic predictor: sigma_n for (elasto-plastic) hypoelastic models. The engine's
+  // stress-rate term rotates it (kirchhoff_rate_correction, fem/triangle_kernel.hpp).
+  virtual Voigt carried_stress(const StateVec& state_n, double dt) const {
+    return stress_of(state_n);
+  }
   // False when the tangent is not symmetric: the solver then uses LU (UMFPACK).
   virtual bool symmetric_tangent() const { return true; }
   // Stored elastic energy per unit volume of a state (for energy balances in history.csv).

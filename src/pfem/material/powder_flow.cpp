@@ -58,6 +58,20 @@ class PowderFlow final : public Material {
 
   void update(const MaterialPointInput& in, MaterialPointOutput& out) const override;
 
+  // The explicit stress at zero strain: the implicit stress of t_n relaxed by the extrapolated
+  // flow of the step (Maxwell form, §4.3), p = (p_n + kappa c dl~ p_r)/(1 + kappa c dl~),
+  // s = s_n / (1 + 2 mu dl~). In fast flow it is far below the stress slot.
+  Voigt carried_stress(const StateVec& state_n, double dt) const override {
+    MaterialPointInput in;
+    in.E = Voigt::Zero();
+    in.state_n = &state_n;
+    in.dt = dt;
+    in.J = 1;
+    MaterialPointOutput out;
+    update(in, out);
+    return out.S;
+  }
+
  private:
   PowderParameters m_;
   double kappa_, mu_;

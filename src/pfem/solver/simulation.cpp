@@ -127,6 +127,14 @@ std::size_t Simulation::free_particle_count() const {
 void Simulation::remesh() {
   const auto t0 = Clock::now();
   Particles& P = model_.particles;
+  // The converged mesh and its Gauss-point states, for remeshing.keep_element_state.
+  std::vector<Triangle> old_triangles;
+  std::vector<StateVec> old_states;
+  if (config_.remesh.keep_element_state && mesh_ever_built_ &&
+      gauss_old_.size() == triangles_.size()) {
+    old_triangles.swap(triangles_);
+    old_states.swap(gauss_old_);
+  }
   triangles_.clear();
   triangle_body_.clear();
   AlphaShapeParams params;
@@ -188,6 +196,8 @@ void Simulation::remesh() {
   times_.remesh += seconds_since(t0);
   const auto t1 = Clock::now();
   interpolate_to_gauss_points(triangles_, P.state, gauss_old_);
+  if (!old_triangles.empty())
+    kept_elements_ = keep_surviving_states(old_triangles, old_states, triangles_, gauss_old_);
   times_.transfer += seconds_since(t1);
   mesh_current_ = true;
   mesh_ever_built_ = true;
@@ -484,6 +494,27 @@ StepReport Simulation::advance(double dt) {
     const Triangle& t = triangles_[e];
     geom[e] = triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, type, model_.thickness);
   }
+  // Where an inverted element is and how it compares with the particle spacing: a tiny
+  // element (crowded particles) inverts under a small increment, a normal one only under a
+  // large correction.
+  auto describe_inverted = [&](std::size_t e, const std::vector<Vec2>& du_e) -> std::string {
+    if (e >= ne) return "";
+    const Triangle& t = triangles_[e];
+    double h = 0, step = 0;
+    for (int a = 0; a < 3; ++a) {
+      h += P.h[t[a]] / 3;
+      step = std::max(step, du_e[t[a]].norm());
+    }
+    const Vec2 c = (P.x[t[0]] + P.x[t[1]] + P.x[t[2]]) / 3;
+    std::string s = fmt::format(" (element {} of body '{}' at ({:.4g}, {:.4g}): area {:.3g}", e,
+                                model_.bodies[triangle_body_[e]].name, c[0], c[1], geom[e].area);
+    if (h > 0)
+      s += fmt::format(" = {:.3g} h^2, largest node increment {:.3g} h, h = {:.3g})",
+                       geom[e].area / (h * h), step / h, h);
+    else
+      s += fmt::format(", largest node increment {:.3g})", step);
+    return s;
+  };
   // F-bar bodies (fem/fbar.hpp): their elements couple their whole node patch.
   bool any_fbar = false;
   const std::vector<uint8_t> fbar_element = fbar_elements(any_fbar);
@@ -547,6 +578,22 @@ StepReport Simulation::advance(double dt) {
   LinearSolver& solver = solver_;
   solver.set_policy(config_.newton.linear_solver);
   gauss_new_.resize(ne);
+  // analysis.stress_rate = "jaumann": the stress carried through the increment by the
+  // stress-rate term (kirchhoff_rate_correction, fem/triangle_kernel.hpp): sigma_n for elastic
+  // and elasto-plastic materials, the relaxed stress for the flow model (carried_stress).
+  const bool jaumann = config_.jaumann_rate;
+  std::vector<Voigt> carried_stress(jaumann ? ne : 0);
+  if (jaumann) {
+#pragma omp parallel for schedule(static) if (ne > kParallelMinItems)
+    for (std::size_t e = 0; e < ne; ++e) {
+      const Material& mat = *model_.materials[model_.bodies[triangle_body_[e]].material];
+      try {
+        carried_stress[e] = mat.carried_stress(gauss_old_[e], dt);
+      } catch (const std::exception&) {
+        carried_stress[e] = stress_of(gauss_old_[e]);  // the Newton loop reports the failure
+      }
+    }
+  }
   VectorX rhs(dofs.n_free), delta(dofs.n_free);
   double du_norm_ref = 0;
   // With the zero predictor, a non-zero prescribed increment would be applied to the first row
@@ -575,6 +622,12 @@ StepReport Simulation::advance(double dt) {
   // element needs those of its whole patch.
   std::vector<StepDeformation> fbar_step(any_fbar ? ne : 0);
   std::vector<VolumeChange> fbar_volume(any_fbar ? ne : 0);
+  // Stiffness-proportional damping b K v with K the tangent of the step's first iteration, held
+  // for the whole step: the damping force is then linear in v and its tangent b c_vel K is exact
+  // (with the current tangent, the neglected dK/du v slows Newton to linear convergence).
+  const bool stiffness_damping = rayleigh_b > 0 && scheme.dynamic;
+  std::vector<Mat6> damping_K(stiffness_damping ? ne : 0);
+  std::vector<Eigen::MatrixXd> damping_K_fbar(stiffness_damping && any_fbar ? ne : 0);
   auto backtrack = [&]() {
     step_fraction *= 0.5;
     for (std::size_t i = 0; i < n; ++i) du[i] -= step_fraction * last_correction[i];
@@ -602,6 +655,12 @@ StepReport Simulation::advance(double dt) {
     }
     bool element_failure = false;
     std::string material_failure;
+    // The lowest-numbered inverted element of the iteration, for the failure message.
+    std::size_t inverted = ne;
+    auto note_inverted = [&inverted](std::size_t e) {
+#pragma omp critical(pfem_inverted_element)
+      inverted = std::min(inverted, e);
+    };
     const bool parallel_elements = ne > kParallelMinItems;  // the loops' OpenMP condition
     if (any_fbar) {
 #pragma omp parallel for schedule(static) if (parallel_elements)
@@ -628,6 +687,7 @@ StepReport Simulation::advance(double dt) {
         d = step_deformation(g, due, type);
       }
       if (!(d.J > 0)) {
+        note_inverted(e);
         element_failure = true;
         continue;
       }
@@ -635,6 +695,7 @@ StepReport Simulation::advance(double dt) {
       if (fbar) {
         kin = fbar_kinematics(patches, e, d, fbar_volume, type);
         if (!(kin.jbar > 0 && std::isfinite(kin.beta))) {
+          note_inverted(e);
           element_failure = true;
           continue;
         }
@@ -659,6 +720,8 @@ StepReport Simulation::advance(double dt) {
         element_failure = true;
         continue;
       }
+      // Stress rate of the step: Jaumann rate of the Kirchhoff stress (fem/triangle_kernel.hpp).
+      if (jaumann) kirchhoff_rate_correction(carried_stress[e], dm.E, out.S, out.tangent);
       StateVec s = out.state;
       s.segment<4>(kStressOffset) = push_forward(out.S, dm);
       s[kDensityOffset] = gauss_old_[e][kDensityOffset] / dm.J;  // mass conservation
@@ -675,11 +738,13 @@ StepReport Simulation::advance(double dt) {
           for (int a = 0; a < ns; ++a) dpe.segment<2>(2 * a) = du_prescribed[nodes[a]];
           fe += Ke * dpe;
         }
-        if (rayleigh_b > 0 && scheme.dynamic) {
+        if (stiffness_damping) {
+          if (it == 1) damping_K_fbar[e] = Ke;
+          const Eigen::MatrixXd& Kd = damping_K_fbar[e];
           Eigen::VectorXd ve(2 * ns);
           for (int a = 0; a < ns; ++a) ve.segment<2>(2 * a) = v_new[nodes[a]];
-          fe += rayleigh_b * Ke * ve;
-          Ke *= 1.0 + rayleigh_b * c_vel;
+          fe += rayleigh_b * Kd * ve;
+          Ke += (rayleigh_b * c_vel) * Kd;
         }
         // Atomic adds only when the loop runs in parallel (the wide scatter is a third of the
         // F-bar assembly when serial).
@@ -699,11 +764,13 @@ StepReport Simulation::advance(double dt) {
         for (int a = 0; a < 3; ++a) dpe.segment<2>(2 * a) = du_prescribed[t[a]];
         fe += Ke * dpe;
       }
-      if (rayleigh_b > 0 && scheme.dynamic) {
+      if (stiffness_damping) {
+        if (it == 1) damping_K[e] = Ke;
+        const Mat6& Kd = damping_K[e];
         Vec6 ve;
         for (int a = 0; a < 3; ++a) ve.segment<2>(2 * a) = v_new[t[a]];
-        fe += rayleigh_b * Ke * ve;
-        Ke *= 1.0 + rayleigh_b * c_vel;
+        fe += rayleigh_b * Kd * ve;
+        Ke += (rayleigh_b * c_vel) * Kd;
       }
       scatter_add(K.valuePtr(), pattern.scatter(e), Ke);
       for (int a = 0; a < 3; ++a)
@@ -766,7 +833,8 @@ StepReport Simulation::advance(double dt) {
         continue;
       }
       report.message = material_failure.empty()
-                           ? fmt::format("inverted element in Newton iteration {}", it)
+                           ? fmt::format("inverted element in Newton iteration {}{}", it,
+                                         describe_inverted(inverted, du_eval))
                            : fmt::format("Newton iteration {}: {}", it, material_failure);
       return report;
     }
@@ -804,15 +872,33 @@ StepReport Simulation::advance(double dt) {
     const double frozen_rel = frozen_force2 == 0 ? 0.0
                               : ref > 0          ? std::sqrt(frozen_force2) / ref
                                                  : std::numeric_limits<double>::infinity();
-    if (config_.newton.trace)
+    if (config_.newton.trace) {
+      // Where the largest free nodal residual is: the particle that keeps Newton from converging.
+      std::size_t worst = n;
+      double worst2 = -1;
+      for (std::size_t i = 0; i < n; ++i) {
+        double r2 = 0;
+        for (int c = 0; c < 2; ++c)
+          if (dofs.eq[2 * i + c] >= 0) r2 += residual[i][c] * residual[i][c];
+        if (r2 > worst2) {
+          worst2 = r2;
+          worst = i;
+        }
+      }
+      const std::string where =
+          worst < n ? fmt::format(", largest at particle {} ({:.4g}, {:.4g}): {:.3e}", worst,
+                                  P.x[worst][0], P.x[worst][1],
+                                  ref > 0 ? std::sqrt(worst2) / ref : std::sqrt(worst2))
+                    : std::string();
       std::fprintf(stderr,
                    "newton: t = %.9g dt = %.3g it %d: residual %.3e correction %.3e contacts "
-                   "%zu active %zu sliding, penetration change %.3e%s\n",
+                   "%zu active %zu sliding, penetration change %.3e%s%s\n",
                    time_ + dt, dt, it, rel_res, report.displacement, cstats.active,
-                   cstats.sliding, pen_change_,
+                   cstats.sliding, pen_change_, where.c_str(),
                    freeze_contacts
                        ? fmt::format(", contacts frozen (add {:.3e})", frozen_rel).c_str()
                        : "");
+    }
     const bool res_ok = rel_res <= config_.newton.residual_tolerance || res < 1e-300;
     const bool du_ok = it > 1 && report.displacement <= config_.newton.displacement_tolerance &&
                        rel_res <= std::sqrt(config_.newton.residual_tolerance);

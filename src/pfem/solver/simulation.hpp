@@ -60,6 +60,8 @@ class Simulation {
   const std::vector<Triangle>& triangles() const { return triangles_; }
   const std::vector<int32_t>& triangle_body() const { return triangle_body_; }
   const std::vector<StateVec>& gauss_state() const { return gauss_old_; }
+  // Elements of the last remesh that kept their own state (remeshing.keep_element_state).
+  std::size_t kept_elements() const { return kept_elements_; }
   Energies energies() const { return energies_; }
   const PhaseTimes& times() const { return times_; }
   PhaseTimes& times() { return times_; }
@@ -100,6 +102,8 @@ class Simulation {
   std::vector<StateVec> gauss_new_;   // trial state at t_{n+1}
   bool mesh_current_ = false;         // mesh built on the current particle positions
   bool mesh_ever_built_ = false;
+  // remeshing.keep_element_state: how many elements of the last remesh kept their own state.
+  std::size_t kept_elements_ = 0;
   bool interface_current_ = false;    // interface mesh built on the current positions
 
   // Per-increment data.

@@ -1,6 +1,7 @@
 #include "pfem/transfer/state_transfer.hpp"
 
 #include <algorithm>
+#include <numeric>
 
 namespace pfem {
 
@@ -20,6 +21,27 @@ void interpolate_to_gauss_points(const std::vector<Triangle>& triangles,
       gauss[e][k] = (a == b || a == c) ? a : (b == c ? b : std::min({a, b, c}));
     }
   }
+}
+
+std::size_t keep_surviving_states(const std::vector<Triangle>& old_triangles,
+                                  const std::vector<StateVec>& old_states,
+                                  const std::vector<Triangle>& triangles,
+                                  std::vector<StateVec>& gauss) {
+  std::vector<std::size_t> order(old_triangles.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return old_triangles[a] < old_triangles[b];
+  });
+  std::size_t kept = 0;
+  for (std::size_t e = 0; e < triangles.size(); ++e) {
+    const auto it = std::lower_bound(
+        order.begin(), order.end(), triangles[e],
+        [&](std::size_t k, const Triangle& t) { return old_triangles[k] < t; });
+    if (it == order.end() || old_triangles[*it] != triangles[e]) continue;
+    gauss[e] = old_states[*it];
+    ++kept;
+  }
+  return kept;
 }
 
 void smooth_to_nodes(const std::vector<Triangle>& triangles, const std::vector<double>& weights,

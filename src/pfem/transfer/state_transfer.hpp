@@ -21,6 +21,15 @@ void interpolate_to_gauss_points(const std::vector<Triangle>& triangles,
                                  std::vector<StateVec>& gauss,
                                  const CategoricalMasks& categorical = {});
 
+// remeshing.keep_element_state: a triangle of the new mesh made of the same three particles, in
+// the same order, as a triangle of the old mesh takes that element's state in `gauss` instead of
+// the interpolated one, so the remeshing changes nothing where the connectivity did not change.
+// Returns how many triangles kept their state.
+std::size_t keep_surviving_states(const std::vector<Triangle>& old_triangles,
+                                  const std::vector<StateVec>& old_states,
+                                  const std::vector<Triangle>& triangles,
+                                  std::vector<StateVec>& gauss);
+
 // Gauss points -> nodes with the lumped (row-sum) projection T_ii = sum_e w_e / 3 (eq. 2.36 in
 // its lumped reading, so a constant field is reproduced exactly):
 //  Incremental (default, eqs. 2.31-2.43): nodal += T^-1 sum_e (w_e/3) (gauss_new - gauss_old)_e
