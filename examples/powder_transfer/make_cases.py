@@ -169,8 +169,21 @@ def with_sweep(coarse):
     c10["sweep"]["set"] = sets
     return c10
 
+# Plane-strain reading of b1 (README, "Which b1 in plane strain"): with sigma_zz = 0 in the
+# invariants, b1 = 2.2 yields in in-plane shear at t = sqrt(2 b1^2 / 9 - 1 / 3) |mean|; the
+# engine's plane strain (sigma_zz carried, deviatoric flow) gives t = b1 / sqrt(2) |mean|.
+B1_PLANE = math.sqrt(2.0) * math.sqrt(2.0 * 2.2 ** 2 / 9.0 - 1.0 / 3.0)
+
+def b1_variant(c):
+    c["title"] = c["title"].replace("coarse (SPEC 7.2)", "coarse, b1 = %.4f (plane-strain reading of b1 = 2.2)" % B1_PLANE)
+    c["materials"]["sand"]["b1"] = round(B1_PLANE, 4)
+    return c
+
 out = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
-for coarse, name in [(True, "powder_transfer_coarse.json"), (False, "powder_transfer.json")]:
+for coarse, name, edit in [(True, "powder_transfer_coarse.json", None), (False, "powder_transfer.json", None),
+                           (True, "powder_transfer_coarse_b1_plane.json", b1_variant)]:
+    c = with_sweep(coarse)
+    if edit: c = edit(c)
     with open(out + "/" + name, "w") as f:
-        json.dump(with_sweep(coarse), f, indent=1)
+        json.dump(c, f, indent=1)
         f.write("\n")
