@@ -38,7 +38,8 @@ def case(coarse, wp=10.0):
     # Jaumann rate: the powder under a punch carries more than its shear modulus (README).
     c["analysis"] = {"type": "plane_strain", "thickness": 1.0, "stress_rate": "jaumann"}
     c["gravity"] = [0.0, -9810.0]
-    c["time"] = {"scheme": "bossak", "dt": 0.0005 if coarse else 0.00025, "end_time": T_END,
+    # dt = 0.25 ms for both: at 0.5 ms the coarse Wp = 5 case stopped at t = 0.52 s (README).
+    c["time"] = {"scheme": "bossak", "dt": 0.00025, "end_time": T_END,
                  "rayleigh": {"mass": 10.0, "stiffness": 0.001}}
     c["newton"] = {"line_search": True}
     # Elements the remeshing leaves unchanged keep their state (no smoothing jump; README).
