@@ -11,6 +11,15 @@ FULL_MIN, FULL_GROWTH, FULL_MAX = 0.35, 0.06, 1.1  # full resolution: graded spa
 NB = 40   # bands of the geostatic initial stress
 K0 = 0.3 / 0.7  # lateral stress ratio nu / (1 - nu) of the elastic regularisation (plane strain)
 
+# Plane-strain reading of b1 (README, "Which b1 in plane strain"). Cuadro 4.2's b1 = 2.2 cannot
+# make a cohesionless face fail in the engine's plane strain (sigma_zz carried: the least q/|p| of
+# a free vertical face is sqrt(2) < 2.2), yet the monograph's powder flows into a 3 mm chamber.
+# Evaluated with sigma_zz = 0 in the invariants, b1 = 2.2 yields in in-plane shear at
+# t = sqrt(2 b1^2 / 9 - 1 / 3) |mean| = 0.8615 |mean|; the engine's plane strain gives
+# t = b1 / sqrt(2) |mean|, so the same in-plane strength is b1 = 1.2184.
+B1_LITERAL = 2.2
+B1_PLANE = math.sqrt(2.0) * math.sqrt(2.0 * B1_LITERAL ** 2 / 9.0 - 1.0 / 3.0)
+
 NF = 6  # facets of a quarter-circle punch fillet (15 deg turns: the alpha shape keeps no triangle across)
 C = [math.cos(math.pi / 2 * k / NF) for k in range(NF + 1)]
 S = [math.sin(math.pi / 2 * k / NF) for k in range(NF + 1)]
@@ -34,18 +43,21 @@ def case(coarse, wp=10.0):
     h = wp / 2
     c = {}
     c["title"] = ("powder transfer, %s (SPEC 7.2): chamber transport, half model, die 50 x 100 mm, "
-                  "chamber 30 mm, punches down 50 mm at 50 mm/s" % ("coarse" if coarse else "full resolution"))
+                  "chamber 30 mm, punches down 50 mm at 50 mm/s, b1 = %.4f (plane-strain reading of Cuadro 4.2's 2.2)"
+                  % ("coarse" if coarse else "full resolution", B1_PLANE))
     # Jaumann rate: the powder under a punch carries more than its shear modulus (README).
     c["analysis"] = {"type": "plane_strain", "thickness": 1.0, "stress_rate": "jaumann"}
     c["gravity"] = [0.0, -9810.0]
     # dt = 0.25 ms for both: at 0.5 ms the coarse Wp = 5 case stopped at t = 0.52 s (README).
     c["time"] = {"scheme": "bossak", "dt": 0.00025, "end_time": T_END,
                  "rayleigh": {"mass": 10.0, "stiffness": 0.001}}
-    c["newton"] = {"line_search": True}
+    # A converged step that moves a particle by more than h/2 is a distant Newton root (a particle
+    # squirted along the symmetry wall), not motion: the punches move 0.03 h per step (README).
+    c["newton"] = {"line_search": True, "max_increment_over_h": 0.5}
     # Elements the remeshing leaves unchanged keep their state (no smoothing jump; README).
     c["remeshing"] = {"keep_element_state": True}
     c["materials"] = {"sand": {"type": "powder_flow", "E": 0.1, "nu": 0.3, "density": 1.58,
-                               "reference_density": 2.65, "b1": 2.2, "b2": 1e-05,
+                               "reference_density": 2.65, "b1": round(B1_PLANE, 4), "b2": 1e-05,
                                "s1_coefficient": 0.0075, "s1_exponent": 5.2, "s2": 1.0,
                                "gamma": 0.9, "xi": 0.9}}
     r = fillet(wp, coarse)
@@ -170,19 +182,15 @@ def with_sweep(coarse):
     c10["sweep"]["set"] = sets
     return c10
 
-# Plane-strain reading of b1 (README, "Which b1 in plane strain"): with sigma_zz = 0 in the
-# invariants, b1 = 2.2 yields in in-plane shear at t = sqrt(2 b1^2 / 9 - 1 / 3) |mean|; the
-# engine's plane strain (sigma_zz carried, deviatoric flow) gives t = b1 / sqrt(2) |mean|.
-B1_PLANE = math.sqrt(2.0) * math.sqrt(2.0 * 2.2 ** 2 / 9.0 - 1.0 / 3.0)
-
-def b1_variant(c):
-    c["title"] = c["title"].replace("coarse (SPEC 7.2)", "coarse, b1 = %.4f (plane-strain reading of b1 = 2.2)" % B1_PLANE)
-    c["materials"]["sand"]["b1"] = round(B1_PLANE, 4)
+def b1_literal_variant(c):
+    # Cuadro 4.2's b1 as printed, for comparison (README: narrow chambers stay empty with it).
+    c["title"] = c["title"].split(", b1 = ")[0] + ", b1 = 2.2 as printed in Cuadro 4.2 (not the plane-strain reading)"
+    c["materials"]["sand"]["b1"] = B1_LITERAL
     return c
 
 out = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
 for coarse, name, edit in [(True, "powder_transfer_coarse.json", None), (False, "powder_transfer.json", None),
-                           (True, "powder_transfer_coarse_b1_plane.json", b1_variant)]:
+                           (True, "powder_transfer_coarse_b1_2.2.json", b1_literal_variant)]:
     c = with_sweep(coarse)
     if edit: c = edit(c)
     with open(out + "/" + name, "w") as f:

@@ -317,6 +317,46 @@ TEST(Simulation, InvertedElementIsLocatedInTheMessage) {
   EXPECT_NE(r.message.find(" h^2, largest node increment "), std::string::npos) << r.message;
 }
 
+// newton.max_increment_over_h: a converged increment that moves a particle by more than the limit
+// times its spacing is rejected (the driver then cuts the step back), and the particles stay where
+// they were. The block's top is pushed down 0.3 mm (0.6 h) in one quasi-static step; the largest
+// increment / h of that step, measured without a limit, must be rejected by a limit 1 % below it
+// and accepted by one 1 % above it.
+TEST(Simulation, IncrementAboveTheSpacingLimitIsRejected) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["bodies"][0]["geometry"]["fill"] = "regular";
+  j["boundary_conditions"] = json::parse(R"([
+    {"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"},
+    {"select": {"segment": [1, 3, 5, 3]}, "type": "displacement", "components": ["y"],
+     "value": [-0.3]}])");
+  double largest = 0;
+  {
+    const CaseConfig cfg = parse_case(j);
+    Simulation sim(cfg, build_model(cfg));
+    const std::vector<Vec2> x0 = sim.model().particles.x;
+    const std::vector<double> h = sim.model().particles.h;
+    ASSERT_TRUE(sim.advance(0.001).converged);
+    for (std::size_t i = 0; i < x0.size(); ++i)
+      if (h[i] > 0) largest = std::max(largest, (sim.model().particles.x[i] - x0[i]).norm() / h[i]);
+  }
+  ASSERT_GT(largest, 0.3);  // the top row moves 0.3 mm at h = 0.5 mm
+  for (const double factor : {0.99, 1.01}) {
+    j["newton"]["max_increment_over_h"] = factor * largest;
+    const CaseConfig cfg = parse_case(j);
+    Simulation sim(cfg, build_model(cfg));
+    const std::vector<Vec2> x0 = sim.model().particles.x;
+    const StepReport r = sim.advance(0.001);
+    if (factor < 1) {
+      EXPECT_FALSE(r.converged);
+      EXPECT_NE(r.message.find("above newton.max_increment_over_h"), std::string::npos) << r.message;
+      for (std::size_t i = 0; i < x0.size(); ++i)
+        EXPECT_EQ(sim.model().particles.x[i], x0[i]) << "particle " << i << " moved";
+    } else {
+      EXPECT_TRUE(r.converged) << r.message;
+    }
+  }
+}
+
 // analysis.stress_rate. Simple shear of a block under a hydrostatic pre-stress -p, every
 // particle prescribed to the affine field u = (gamma y, 0) in one increment (no equations left).
 // "jaumann" (Jaumann rate of the Kirchhoff stress, fem/triangle_kernel.hpp): the pressure is only

@@ -291,6 +291,7 @@ void parse_newton(Node n, NewtonConfig& s) {
   s.line_search = n.flag_or("line_search", false);
   s.contact_freeze_after =
       static_cast<int>(n.integer_or("contact_freeze_after", 0, 0, 100000));
+  s.max_increment_over_h = n.number_or("max_increment_over_h", 0.0, ge(0));
   s.trace = n.flag_or("trace", false);
   n.finish();
 }

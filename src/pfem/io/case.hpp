@@ -163,6 +163,9 @@ struct NewtonConfig {
   // it is accepted only if the frozen states add no more than sqrt(residual_tolerance) (relative)
   // to the residual the contact laws themselves give.
   int contact_freeze_after = 0;
+  // Reject a converged increment that moves a particle by more than this many of its spacings
+  // h (0: no limit); the step is then cut back like a failed one.
+  double max_increment_over_h = 0;
   // Print one line per Newton iteration to stderr (residual, correction, contact state).
   bool trace = false;
 };

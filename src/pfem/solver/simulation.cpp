@@ -977,6 +977,27 @@ StepReport Simulation::advance(double dt) {
           model_.materials[model_.bodies[triangle_body_[e]].material]->type());
       return report;
     }
+  // A converged increment that moves a particle by more than newton.max_increment_over_h of
+  // its spacing is rejected and cut back: Newton can land on a distant root (a particle squirted
+  // along a wall), which the remeshing would then take as the real motion.
+  if (config_.newton.max_increment_over_h > 0) {
+    std::size_t worst = n;
+    double worst_ratio = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!in_mesh[i] || model_.is_tool_node(static_cast<int32_t>(i))) continue;
+      const double h = P.h[i] > 0 ? P.h[i] : model_.initial_spacing;
+      const double ratio = du[i].norm() / h;
+      if (ratio > worst_ratio) worst_ratio = ratio, worst = i;
+    }
+    if (worst_ratio > config_.newton.max_increment_over_h) {
+      report.converged = false;
+      report.message = fmt::format(
+          "Newton converged to an increment of {:.3g} h at particle {} ({:.4g}, {:.4g}), above "
+          "newton.max_increment_over_h = {:g}",
+          worst_ratio, worst, P.x[worst][0], P.x[worst][1], config_.newton.max_increment_over_h);
+      return report;
+    }
+  }
   // A powder denser than its full (reference) density has left the admissible domain: the
   // density laws are extrapolated there. Warned once per body, with the first occurrence.
   {

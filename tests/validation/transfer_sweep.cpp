@@ -11,7 +11,9 @@
 // reconstruction: plane-strain half model (frictionless wall on the symmetry line, part of the
 // punch tool), die 50 x 100 mm, lower punch top at 70 mm, upper punch on the powder top at
 // 100 mm, both punches down 50 mm in 1 s; coarse sand rho0 = 1.58 g/cm^3, powder_flow with the
-// Cuadro 4.2 data; geostatic initial stress; graded particle spacing, fine along the chamber
+// Cuadro 4.2 data, b1 in its plane-strain reading 1.2184 (the README's "Which b1 in plane strain":
+// with the printed 2.2 no cohesionless face can fail in the engine's plane strain, so the narrow
+// chambers cannot fill; powder_transfer_coarse_b1_2.2.json keeps 2.2); geostatic initial stress; graded particle spacing, fine along the chamber
 // side (the shear band).
 // Metrics (history.csv of each run, docs/output.md#regions-and-groups): the chamber is the
 // rectangle between the punch faces, width Wp/2 in the half model, moving with the punches;
@@ -26,7 +28,9 @@
 // monograph's (fig. 4.27-4.28: numerical 3 mm ~ 0, 10 mm 40-55 %, 20-30 mm 90-95 %; experimental
 // 3-5 mm < 10-15 %, 10 mm 50-65 %, 20-30 mm > 85 %) widened by the issue to cover both and the
 // numerical-experimental gap (15-18 % at 10 mm). "Decreasing" zone-7 inflow is asserted as
-// non-increasing: the monograph gives the same ~10 % for 20 and 30 mm. Mass: particles keep their
+// non-increasing between widths whose monograph values decrease (3 -> 5 -> 10 -> 20 mm); for 20 and
+// 30 mm the monograph gives the same ~10 %, so there the 30 mm value must be ~10 % (in [0, 0.2])
+// and below the narrower widths' values. Mass: particles keep their
 // t = 0 mass (SPEC §4), so the total is exact up to summation round-off (1e-12 relative).
 // Everything else SPEC §7.2 quotes (zone IT, zone-7 inflow values, final chamber densities 1.28 /
 // 1.38 / 1.46 / 1.50 / 1.58 g/cm^3, zone 6 > 90 % for Wp >= 10, zones 1-2 lose > 90 % for
@@ -217,8 +221,27 @@ TEST(Validation, TransferSweep) {
     EXPECT_TRUE(table.check_abs(pair + ": IT total non-decreasing [1 = yes]",
                                 col(b, "total_in_chamber") >= col(a, "total_in_chamber") ? 1.0 : 0.0,
                                 1.0, 0.0));
-    EXPECT_TRUE(table.check_abs(pair + ": zone-7 inflow non-increasing [1 = yes]",
-                                col(b, "others_in_chamber") <= col(a, "others_in_chamber") ? 1.0 : 0.0,
-                                1.0, 0.0));
+    // Zone-7 inflow "decreasing with Wp": the monograph's values fall from 3 to 20 mm (1.0 / 0.6 /
+    // 0.45 / 0.1) and are the same, ~10 %, at 20 and 30 mm, where the reference defines no order
+    // (at the coarse spacing one particle is 0.2-0.3 % of the chamber mass, and the two final
+    // values differ by a few particles either way). So: non-increasing where the reference
+    // decreases; where it is flat, the wider width must have the reference's value, inside the
+    // read-off band [0, 0.2] of the report, and stay below every narrower width's but the equal one.
+    const int wa = int(std::lround(a.wp)), wb = int(std::lround(b.wp));
+    const double ia = col(a, "others_in_chamber"), ib = col(b, "others_in_chamber");
+    if (inflow_ref.at(wb) < inflow_ref.at(wa)) {
+      EXPECT_TRUE(table.check_abs(pair + ": zone-7 inflow non-increasing [1 = yes]",
+                                  ib <= ia ? 1.0 : 0.0, 1.0, 0.0));
+    } else {
+      EXPECT_TRUE(table.check_abs(fmt::format("{}: equal reference (~{:g}): Wp = {} inflow in [0, 0.2]",
+                                              pair, inflow_ref.at(wb), wb),
+                                  ib, 0.1, 0.1));
+      for (std::size_t m = 0; m < k; ++m) {
+        const CaseResult& c = res[m];
+        if (!c.completed || inflow_ref.at(int(std::lround(c.wp))) <= inflow_ref.at(wb)) continue;
+        EXPECT_TRUE(table.check_abs(fmt::format("Wp {} -> {}: zone-7 inflow lower [1 = yes]", c.wp, b.wp),
+                                    ib <= col(c, "others_in_chamber") ? 1.0 : 0.0, 1.0, 0.0));
+      }
+    }
   }
 }
