@@ -51,9 +51,12 @@ def case(coarse, wp=10.0):
     # dt = 0.25 ms for both: at 0.5 ms the coarse Wp = 5 case stopped at t = 0.52 s (README).
     c["time"] = {"scheme": "bossak", "dt": 0.00025, "end_time": T_END,
                  "rayleigh": {"mass": 10.0, "stiffness": 0.001}}
-    # A converged step that moves a particle by more than h/2 is a distant Newton root (a particle
-    # squirted along the symmetry wall), not motion: the punches move 0.03 h per step (README).
-    c["newton"] = {"line_search": True, "max_increment_over_h": 0.5}
+    c["newton"] = {"line_search": True}
+    if coarse:
+        # A converged step that moves a particle by more than h/2 is a distant Newton root (a
+        # particle squirted along the symmetry wall), not motion: the punches move 0.03 h per
+        # step. The full file runs to the end without it, and stopped at Wp = 3 with it (README).
+        c["newton"]["max_increment_over_h"] = 0.5
     # Elements the remeshing leaves unchanged keep their state (no smoothing jump; README).
     c["remeshing"] = {"keep_element_state": True}
     c["materials"] = {"sand": {"type": "powder_flow", "E": 0.1, "nu": 0.3, "density": 1.58,

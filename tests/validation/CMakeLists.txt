@@ -6,3 +6,6 @@ foreach(case fem_patch lame_cylinder cantilever self_weight_column large_rotatio
              locking_punch column_collapse transfer_sweep)
   pfem_validation_test(${case} ${case}.cpp)
 endforeach()
+# The five-width transfer sweep is the longest test (about 5 min on 2 cores): a high COST makes
+# ctest start it first on a fresh build (no timing data yet), so the others run beside it.
+set_tests_properties(validation.transfer_sweep PROPERTIES COST 10000)
