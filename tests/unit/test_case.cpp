@@ -958,6 +958,20 @@ TEST(CaseParser, SpacingFieldPointAndSegment) {
   EXPECT_EQ(c.warnings[0].rfind("bodies[0].geometry.spacing_field.growth: 0.5 > 0.3", 0), 0u)
       << c.warnings[0];
   EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+
+  // Several segments (both sides of a punch): the distance is to the nearest one.
+  g["spacing_field"] = json::parse(
+      R"({"segments": [[2, 0, 2, 10], [-2, 0, -2, 10]], "min": 0.4, "growth": 0.1, "max": 3})");
+  c = parse_case(j);
+  const SpacingField& m = *c.bodies[0].geometry.spacing_field;
+  EXPECT_TRUE(m.segment);
+  ASSERT_EQ(m.more.size(), 1u);
+  EXPECT_DOUBLE_EQ(m.at(Vec2(5, 4)), 0.4 + 0.1 * 3);    // nearest: the first segment
+  EXPECT_DOUBLE_EQ(m.at(Vec2(-6, 4)), 0.4 + 0.1 * 4);   // nearest: the second one
+  EXPECT_DOUBLE_EQ(m.at(Vec2(0, 4)), 0.4 + 0.1 * 2);    // halfway between them
+  EXPECT_EQ(c.resolved["bodies"][0]["geometry"]["spacing_field"]["segments"],
+            json::parse("[[2, 0, 2, 10], [-2, 0, -2, 10]]"));
+  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
 }
 
 TEST(CaseParser, RejectsBadSpacingFieldWithThePathInTheMessage) {
@@ -970,10 +984,18 @@ TEST(CaseParser, RejectsBadSpacingFieldWithThePathInTheMessage) {
   const std::string p = "bodies[0].geometry.spacing_field";
   const std::vector<BadCase> cases = {
       {"no source", field(R"({"min": 0.2, "growth": 0.1, "max": 1})"),
-       p + ": give exactly one of 'point' or 'segment'"},
+       p + ": give exactly one of 'point', 'segment' or 'segments'"},
       {"two sources",
        field(R"({"point": [0, 0], "segment": [0, 0, 1, 0], "min": 0.2, "growth": 0.1, "max": 1})"),
-       p + ": give exactly one of 'point' or 'segment'"},
+       p + ": give exactly one of 'point', 'segment' or 'segments'"},
+      {"empty segments", field(R"({"segments": [], "min": 0.2, "growth": 0.1, "max": 1})"),
+       p + ".segments: must be a non-empty list of segments [x0, y0, x1, y1]"},
+      {"zero-length second segment",
+       field(R"({"segments": [[0, 0, 1, 0], [2, 2, 2, 2]], "min": 0.2, "growth": 0.1, "max": 1})"),
+       p + ".segments[1]: has zero length"},
+      {"short second segment",
+       field(R"({"segments": [[0, 0, 1, 0], [2, 2, 3]], "min": 0.2, "growth": 0.1, "max": 1})"),
+       p + ".segments[1]: expected"},
       {"zero-length segment",
        field(R"({"segment": [1, 1, 1, 1], "min": 0.2, "growth": 0.1, "max": 1})"),
        p + ".segment: has zero length"},

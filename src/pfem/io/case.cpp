@@ -34,6 +34,7 @@ namespace {
 
 using json = nlohmann::json;
 using json_reader::any;
+using json_reader::as_fixed;
 using json_reader::as_number;
 using json_reader::as_numbers;
 using json_reader::as_point;
@@ -344,10 +345,30 @@ void parse_materials(Node& root, CaseConfig& c) {
 
 SpacingField parse_spacing_field(Node f, std::vector<std::string>& warnings) {
   SpacingField sf;
-  const bool point = f.has("point"), segment = f.has("segment");
-  if (int(point) + int(segment) != 1) fail(f.path(), "give exactly one of 'point' or 'segment'");
+  const bool point = f.has("point"), segment = f.has("segment"), segments = f.has("segments");
+  if (int(point) + int(segment) + int(segments) != 1)
+    fail(f.path(), "give exactly one of 'point', 'segment' or 'segments'");
   if (point) {
     sf.a = sf.b = f.point("point");
+  } else if (segments) {
+    // Several segments: the spacing is `min` along each, graded by the distance to the nearest.
+    const json& v = *f.find("segments");
+    const std::string path = f.at("segments");
+    if (!v.is_array() || v.empty())
+      fail(path, "must be a non-empty list of segments [x0, y0, x1, y1]");
+    json echoed = json::array();
+    for (size_t k = 0; k < v.size(); ++k) {
+      const auto s = as_fixed<4>(v[k], index(path, k), "[x0, y0, x1, y1]");
+      const Vec2 p(s[0], s[1]), q(s[2], s[3]);
+      if ((q - p).norm() == 0) fail(index(path, k), "has zero length");
+      if (k == 0)
+        sf.a = p, sf.b = q;
+      else
+        sf.more.push_back({p, q});
+      echoed.push_back(s);
+    }
+    sf.segment = true;
+    f.echo("segments", echoed);
   } else {
     const auto s = *f.opt_fixed<4>("segment", "[x0, y0, x1, y1]");
     sf.a = Vec2(s[0], s[1]);

@@ -43,10 +43,12 @@ struct MaterialConfig {
 };
 
 // Graded particle spacing s(x) = min(max, min + growth * d(x)), d being the distance from x to a
-// point (a == b) or to the segment a-b. s is Lipschitz with constant `growth`.
+// point (a == b), to the segment a-b, or to the nearest of several segments (a-b and `more`).
+// s is Lipschitz with constant `growth`.
 struct SpacingField {
   Vec2 a = Vec2::Zero(), b = Vec2::Zero();
   bool segment = false;                       // false: a point at a (b == a)
+  std::vector<std::array<Vec2, 2>> more;      // further segments ("segments" beyond the first)
   double min = 0;                             // mm, spacing at the point/segment
   double growth = 0;                          // mm of spacing per mm of distance (>= 0)
   double max = 0;                             // mm, cap far away (>= min)
@@ -55,11 +57,16 @@ struct SpacingField {
   static constexpr double gentle_growth = 0.3;
   static constexpr double max_growth = 1.0;
 
+  static double segment_distance(const Vec2& x, const Vec2& p, const Vec2& q) {
+    const Vec2 pq = q - p;
+    const double len2 = pq.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((x - p).dot(pq) / len2, 0.0, 1.0) : 0.0;
+    return (x - (p + t * pq)).norm();
+  }
   double distance(const Vec2& x) const {
-    const Vec2 ab = b - a;
-    const double len2 = ab.squaredNorm();
-    const double t = len2 > 0 ? std::clamp((x - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-    return (x - (a + t * ab)).norm();
+    double d = segment_distance(x, a, b);
+    for (const auto& s : more) d = std::min(d, segment_distance(x, s[0], s[1]));
+    return d;
   }
   double at(const Vec2& x) const { return std::min(max, min + growth * distance(x)); }
 };

@@ -733,6 +733,10 @@ std::vector<Vec2> generate_graded(const GeometryConfig& g, const std::string& js
   if (!f.a.allFinite() || !f.b.allFinite())
     throw InputError(fp + (f.segment ? ".segment" : ".point") + ": is not finite");
   if (f.segment && !((f.b - f.a).norm() > 0)) throw InputError(fp + ".segment: has zero length");
+  for (std::size_t k = 0; k < f.more.size(); ++k)
+    if (!f.more[k][0].allFinite() || !f.more[k][1].allFinite() ||
+        !((f.more[k][1] - f.more[k][0]).norm() > 0))
+      throw InputError(fp + ".segments[" + std::to_string(k + 1) + "]: is not finite or has zero length");
   if (!(f.min > 0) || !std::isfinite(f.min))
     throw InputError(fp + ".min: must be > 0, got " + fmt_num(f.min));
   if (!(f.growth >= 0 && f.growth <= SpacingField::max_growth))
