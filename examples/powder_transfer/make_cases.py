@@ -39,7 +39,7 @@ def arc_up(h, y, r):
     cx, cy = h - r, y + r - G
     return [[cx + (r - G) * S[k], cy - (r - G) * C[k]] for k in range(NF + 1)]
 
-def case(coarse, wp=10.0):
+def case(coarse, wp=10.0, full_die=False):
     h = wp / 2
     c = {}
     c["title"] = ("powder transfer, %s (SPEC 7.2): chamber transport, half model, die 50 x 100 mm, "
@@ -152,6 +152,49 @@ def case(coarse, wp=10.0):
                       for x, r in [(3, 1.28), (5, 1.38), (10, 1.46), (20, 1.50), (30, 1.58)]]},
         ],
     }
+    return to_full_die(c, coarse, wp) if full_die else c
+
+def mirror(pts):
+    return [[-x, y] for x, y in pts]
+
+def to_full_die(c, coarse, wp):
+    # The whole die, x in [-25, 25], with no symmetry wall: separate upper and lower punches with
+    # flat faces over the chamber. The half model's only concave tool corner, where the punch face
+    # meets the symmetry wall, is where its failing runs stopped (README).
+    h = wp / 2
+    r = fillet(wp, coarse)
+    right_arc = arc(h, 70.0, r, 0.0)                      # powder, lower punch corner: top -> side
+    c["title"] = c["title"].replace("half model", "full die (no symmetry wall)")
+    geom = c["bodies"][0]["geometry"]
+    geom["polygon"] = (right_arc + [[h, 0.0], [W2, 0.0], [W2, 100.0], [-W2, 100.0], [-W2, 0.0], [-h, 0.0]]
+                       + mirror(right_arc)[::-1])
+    # Fine along both chamber sides, down to the die bottom: the slot of the lower punch is only
+    # Wp wide, and coarse particles there would bridge it.
+    field = geom["spacing_field"]
+    del field["segment"]
+    field["segments"] = [[h, 0.0, h, 100.0], [-h, 0.0, -h, 100.0]]
+    die, punches = c["tools"]
+    move = punches["motion"]
+    ra = arc(h, 70.0, r, G)                               # lower punch outline: top -> side
+    ru = arc_up(h, 100.0 + G, r)                          # upper punch outline: bottom -> side
+    c["tools"] = [
+        die,
+        {"name": "die_left", "closed": False, "spacing": die["spacing"], "outline": mirror(die["outline"])[::-1]},
+        {"name": "lower_punch", "closed": True, "spacing": die["spacing"], "motion": move,
+         "outline": [[-h + G, -60.0], [h - G, -60.0]] + ra[::-1] + mirror(ra)},
+        {"name": "upper_punch", "closed": True, "spacing": die["spacing"], "motion": json.loads(json.dumps(move)),
+         "outline": mirror(ru)[::-1] + ru + [[h - G, 160.0], [-h + G, 160.0]]},
+    ]
+    c["contact"]["pairs"] = [{"bodies": ["powder", t]} for t in ["die", "die_left", "lower_punch", "upper_punch"]]
+    c["regions"] = [{"name": "chamber", "rectangle": [-h, 70.0 - G, h, 100.0 + G],
+                     "moves_with": "upper_punch", "volume": wp * 30.0},
+                    # Kept so that the history has the half model's columns; nothing can get there.
+                    {"name": "leaked", "rectangle": [-100.0, -100.0, -99.0, 300.0]}]
+    for g in c["groups"]:
+        if "box" in g["select"]:
+            g["select"]["box"] = [-h, 70.0, h, 100.0]
+    for ic in c["initial_conditions"]:
+        ic["select"]["box"][0] = -W2 - 1.0
     return c
 
 def leaves(j, p=""):
@@ -166,9 +209,10 @@ def fmtn(x):
     x = round(x, 9)
     return repr(int(x)) if x == int(x) else repr(x)
 
-def with_sweep(coarse):
+def with_sweep(coarse, full_die=False):
     # Every number of the case is linear in Wp: a + b Wp from two evaluations, checked on a third.
-    c10, c20, c3 = case(coarse, 10.0), case(coarse, 20.0), dict(leaves(case(coarse, 3.0)))
+    c10, c20 = case(coarse, 10.0, full_die), case(coarse, 20.0, full_die)
+    c3 = dict(leaves(case(coarse, 3.0, full_die)))
     v20 = dict(leaves(c20))
     sets = {}
     for p, v in leaves(c10):
@@ -192,9 +236,11 @@ def b1_literal_variant(c):
     return c
 
 out = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
-for coarse, name, edit in [(True, "powder_transfer_coarse.json", None), (False, "powder_transfer.json", None),
-                           (True, "powder_transfer_coarse_b1_2.2.json", b1_literal_variant)]:
-    c = with_sweep(coarse)
+for coarse, full_die, name, edit in [(True, False, "powder_transfer_coarse.json", None),
+                                     (False, False, "powder_transfer.json", None),
+                                     (True, False, "powder_transfer_coarse_b1_2.2.json", b1_literal_variant),
+                                     (True, True, "powder_transfer_coarse_full_die.json", None)]:
+    c = with_sweep(coarse, full_die)
     if edit: c = edit(c)
     with open(out + "/" + name, "w") as f:
         json.dump(c, f, indent=1)
