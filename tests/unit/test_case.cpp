@@ -204,6 +204,7 @@ TEST(CaseParser, ResolvedJsonHasDefaultsAndParsesToTheSameCase) {
   const json& r = c.resolved;
   EXPECT_DOUBLE_EQ(r["remeshing"]["alpha"].get<double>(), 1.2);
   EXPECT_EQ(r["remeshing"]["every"].get<int>(), 1);
+  EXPECT_DOUBLE_EQ(r["remeshing"]["merge_distance"].get<double>(), 0.0);  // off
   EXPECT_EQ(r["time"]["scheme"], "quasi_static");
   EXPECT_DOUBLE_EQ(r["time"]["newmark"]["beta"].get<double>(), 0.25);
   EXPECT_EQ(r["newton"]["max_iterations"].get<int>(), 25);
@@ -547,6 +548,14 @@ TEST(CaseParser, RejectsBadInputWithThePathInTheMessage) {
        "time.rayleigh.mass: must be >= 0, got -1"},
       {"remesh alpha too small", [](json& j) { j["remeshing"] = {{"alpha", 0.5}}; },
        "remeshing.alpha: must be > 0.5, got 0.5"},
+      {"negative merge distance", [](json& j) { j["remeshing"] = {{"merge_distance", -0.1}}; },
+       "remeshing.merge_distance: must be >= 0, got -0.1"},
+      {"merge distance of a lattice",
+       [](json& j) { j["remeshing"] = {{"merge_distance", 0.6}}; },
+       "remeshing.merge_distance: 0.6 would merge particles of an undistorted lattice"},
+      {"merging without remeshing",
+       [](json& j) { j["remeshing"] = {{"merge_distance", 0.1}, {"every", 0}}; },
+       "remeshing.merge_distance: needs remeshing (every > 0)"},
       {"no materials", [](json& j) { j["materials"] = json::object(); },
        "materials: define at least one material"},
       {"unknown material type", [](json& j) { j["materials"]["steel"]["type"] = "drucker_prager"; },

@@ -299,6 +299,10 @@ TEST(RegionMass, BodiesFilterCountsOnlyTheListedBodies) {
   EXPECT_NEAR(v[0].mesh_volume, (8 + 4) * 2.0, 1e-9);
   EXPECT_NEAR(v[1].mean_density, 2.0, 1e-9);                  // the block alone
   EXPECT_NEAR(v[0].mean_density, (2.0 * 8 + 6.0 * 4) / 12, 1e-9);  // volume-weighted mix
+  // Bulk density = particle mass inside / mesh volume inside; at t = 0 the lumped masses of
+  // the whole bodies, over their whole meshes, give the same numbers.
+  EXPECT_NEAR(v[1].bulk_density, 2.0, 1e-9);
+  EXPECT_NEAR(v[0].bulk_density, (2.0 * 8 + 6.0 * 4) / 12, 1e-9);
   j["regions"][1]["bodies"] = json::parse(R"(["b", "tol"])");
   const std::string msg = input_error(j);
   EXPECT_NE(msg.find("regions[1].bodies[1]: no body named 'tol'"), std::string::npos) << msg;
@@ -484,7 +488,8 @@ TEST(RegionOutput, RunWritesColumnsSummaryAndGroupField) {
   std::getline(h, header);
   while (std::getline(h, row)) last = row;
   const std::string cols =
-      ",box_mass,box_mass_fraction,box_fill_ratio,box_mean_density,layer1_in_box,layer2_in_box,"
+      ",box_mass,box_mass_fraction,box_fill_ratio,box_mean_density,box_bulk_density,"
+      "layer1_in_box,layer2_in_box,"
       "left_in_box,others_in_box";
   ASSERT_GE(header.size(), cols.size());
   EXPECT_EQ(header.substr(header.size() - cols.size()), cols);
@@ -493,8 +498,8 @@ TEST(RegionOutput, RunWritesColumnsSummaryAndGroupField) {
   std::stringstream ss(last);
   for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
   const std::size_t n = cells.size();
-  EXPECT_NEAR(std::stod(cells[n - 6]), 0.75, 1e-10);   // box_fill_ratio
-  EXPECT_NEAR(std::stod(cells[n - 5]), 2.0, 1e-10);    // box_mean_density
+  EXPECT_NEAR(std::stod(cells[n - 7]), 0.75, 1e-10);   // box_fill_ratio
+  EXPECT_NEAR(std::stod(cells[n - 6]), 2.0, 1e-10);    // box_mean_density
   EXPECT_EQ(std::stod(cells[n - 2]), 1.0);             // left_in_box: x 1..2 after the move
   EXPECT_EQ(std::stod(cells[n - 1]), 0.0);             // nothing else in the body
 

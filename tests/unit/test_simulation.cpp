@@ -357,6 +357,63 @@ TEST(Simulation, IncrementAboveTheSpacingLimitIsRejected) {
   }
 }
 
+// remeshing.merge_distance. In a nearly stress-free block (E = 1e-6 MPa) one interior particle is
+// thrown at its left neighbour (0.5 mm away) at 400 mm/s. After the first step they are 0.1 mm
+// apart. Without the option the second step carries it through its neighbour and inverts an
+// element. With merge_distance 0.3 the next remeshing merges the pair (0.1 mm is below 0.3 of
+// their spacing): the one with the larger index is in no triangle, sits on its partner, and the
+// pair moves with the summed mass and the common momentum, so the step converges and the total
+// mass and momentum are unchanged.
+TEST(Simulation, CrowdedParticlesMergeAndKeepMassAndMomentum) {
+  for (const double merge : {0.0, 0.3}) {
+    SCOPED_TRACE(merge);
+    json j = block_case("plane_strain", "newmark");
+    j["bodies"][0]["geometry"]["fill"] = "regular";
+    j["materials"]["m"]["E"] = 1e-6;
+    j["initial_conditions"] =
+        json::array({{{"select", {{"nearest", {3.0, 1.5}}}}, {"velocity", {-400.0, 0.0}}}});
+    if (merge > 0) j["remeshing"]["merge_distance"] = merge;
+    const CaseConfig cfg = parse_case(j);
+    Simulation sim(cfg, build_model(cfg));
+    const Particles& P = sim.model().particles;
+    auto momentum = [&] {
+      Vec2 m = Vec2::Zero();
+      for (std::size_t i = 0; i < P.size(); ++i) m += P.mass[i] * P.v[i];
+      return m;
+    };
+    double mass0 = 0;
+    for (double m : P.mass) mass0 += m;
+    const Vec2 p0 = momentum();
+    ASSERT_TRUE(sim.advance(0.001).converged);
+    const StepReport second = sim.advance(0.001);  // remeshes (and merges) first
+    if (merge == 0) {
+      EXPECT_FALSE(second.converged);
+      EXPECT_NE(second.message.find("inverted element"), std::string::npos) << second.message;
+      EXPECT_EQ(sim.merged_particle_count(), 0u);
+      continue;
+    }
+    ASSERT_TRUE(second.converged) << second.message;
+    std::vector<int> in_triangles(P.size(), 0);
+    for (const Triangle& t : sim.triangles())
+      for (int32_t i : t) ++in_triangles[i];
+    double mass = 0;
+    for (double m : P.mass) mass += m;
+    EXPECT_NEAR(mass, mass0, 1e-15 * mass0);
+    EXPECT_LT((momentum() - p0).norm(), 1e-6 * p0.norm()) << "momentum changed";
+    ASSERT_EQ(sim.merged_particle_count(), 1u);
+    int follower = -1;
+    for (std::size_t i = 0; i < P.size(); ++i)
+      if (in_triangles[i] == 0) follower = static_cast<int>(i);
+    ASSERT_GE(follower, 0) << "no particle left the mesh";
+    int partner = -1;
+    for (std::size_t i = 0; i < P.size(); ++i)
+      if (int(i) != follower && (P.x[i] - P.x[follower]).norm() < 1e-12) partner = int(i);
+    ASSERT_GE(partner, 0) << "the merged particle does not sit on a partner";
+    EXPECT_LT(partner, follower);
+    EXPECT_EQ(P.v[partner], P.v[follower]);
+  }
+}
+
 // analysis.stress_rate. Simple shear of a block under a hydrostatic pre-stress -p, every
 // particle prescribed to the affine field u = (gamma y, 0) in one increment (no equations left).
 // "jaumann" (Jaumann rate of the Kirchhoff stress, fem/triangle_kernel.hpp): the pressure is only

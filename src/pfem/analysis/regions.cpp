@@ -362,6 +362,7 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
     v.mass_fraction = reg.bodies_mass > 0 ? v.mass / reg.bodies_mass : 0.0;
     v.fill_ratio = v.volume > 0 ? v.mesh_volume / v.volume : 0.0;
     v.mean_density = v.mesh_volume > 0 ? mesh_mass[r] / v.mesh_volume / units::g_per_cm3 : 0.0;
+    v.bulk_density = v.mesh_volume > 0 ? v.mass / v.mesh_volume / units::g_per_cm3 : 0.0;
     for (std::size_t j = 0; j < reg.groups.size(); ++j) {
       const double m0 = set.groups[size_t(reg.groups[j])].initial_mass;
       v.group_in[j] = m0 > 0 ? group_mass[r][j] / m0 : 0.0;
@@ -376,7 +377,8 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
 std::vector<std::string> region_columns(const RegionSet& set) {
   std::vector<std::string> cols;
   for (const auto& r : set.regions)
-    for (const char* s : {"_mass", "_mass_fraction", "_fill_ratio", "_mean_density"})
+    for (const char* s :
+         {"_mass", "_mass_fraction", "_fill_ratio", "_mean_density", "_bulk_density"})
       cols.push_back(r.name + s);
   for (const auto& g : set.groups)
     for (int r : g.track) cols.push_back(g.name + "_in_" + set.regions[size_t(r)].name);
@@ -389,7 +391,8 @@ std::vector<double> region_column_values(const RegionSet& set,
                                          const std::vector<RegionValues>& values) {
   std::vector<double> out;
   for (const RegionValues& v : values)
-    out.insert(out.end(), {v.mass, v.mass_fraction, v.fill_ratio, v.mean_density});
+    out.insert(out.end(),
+               {v.mass, v.mass_fraction, v.fill_ratio, v.mean_density, v.bulk_density});
   for (std::size_t g = 0; g < set.groups.size(); ++g)
     for (int r : set.groups[g].track) {
       const auto& list = set.regions[size_t(r)].groups;
@@ -411,7 +414,8 @@ nlohmann::json region_summary(const RegionSet& set, const std::vector<RegionValu
                         {"volume", v.volume},
                         {"mesh_volume", v.mesh_volume},
                         {"fill_ratio", v.fill_ratio},
-                        {"mean_density", v.mean_density}};
+                        {"mean_density", v.mean_density},
+                        {"bulk_density", v.bulk_density}};
     if (!reg.groups.empty()) {
       nlohmann::json in = nlohmann::json::object();
       for (std::size_t k = 0; k < reg.groups.size(); ++k)

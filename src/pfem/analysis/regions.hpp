@@ -93,6 +93,10 @@ struct RegionValues {
   double mesh_volume = 0;     // mm^3, volume of the bodies' mesh inside the region
   double fill_ratio = 0;      // mesh_volume / volume
   double mean_density = 0;    // g/cm^3, ∫ρ dV / ∫dV over the mesh inside (0 when no mesh inside)
+  // g/cm^3, mass / mesh_volume: what weighing the powder inside and measuring the volume it
+  // occupies gives. Unlike mean_density it does not rest on the Gauss-point densities, which a
+  // crushed element can make arbitrarily large (0 when no mesh inside).
+  double bulk_density = 0;
   std::vector<double> group_in;  // per group of Region::groups: mass inside / its initial mass
   double others_in = 0;       // others' mass inside / tracked_mass (when tracked)
 };

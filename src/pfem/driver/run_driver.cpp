@@ -108,6 +108,8 @@ class RunWriter {
                 "external_work";
     history_ << ",contact_elements,active_contacts,sliding_contacts,max_penetration,"
                 "max_penetration_over_h,contact_overlaps";
+    merging_ = config.remesh.merge_distance > 0;
+    if (merging_) history_ << ",merged_particles";
     for (std::size_t k = 0; k < sim.model().dirichlet.size(); ++k)
       history_ << fmt::format(",bc{}_fx,bc{}_fy", k, k);
     for (const Tool& t : sim.model().tools)
@@ -130,6 +132,7 @@ class RunWriter {
     const ContactStats& c = sim.contact_stats();
     history_ << fmt::format(",{},{},{},{:.6g},{:.6g},{}", c.elements, c.active, c.sliding,
                             c.max_penetration, c.max_penetration_ratio, c.overlaps);
+    if (merging_) history_ << "," << sim.merged_particle_count();
     for (const Vec2& f : sim.reactions()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
     for (const Vec2& f : sim.tool_forces()) history_ << fmt::format(",{:.10g},{:.10g}", f.x(), f.y());
     for (double w : sim.tool_work()) history_ << fmt::format(",{:.10g}", w);
@@ -281,6 +284,7 @@ class RunWriter {
     j["bodies"] = sim.model().bodies.size();
     j["triangles"] = sim.triangles().size();
     j["free_particles"] = sim.free_particle_count();
+    j["merged_particles"] = sim.merged_particle_count();
     j["increments"] = r.increments;
     j["cutbacks"] = r.cutbacks;
     j["cutback_reasons"] = nlohmann::json::object();
@@ -311,6 +315,7 @@ class RunWriter {
   fs::path dir_;
   std::unique_ptr<PvdCollection> pvd_;
   std::ofstream history_;
+  bool merging_ = false;  // remeshing.merge_distance > 0: history has merged_particles
   int snapshots_ = 0;
   RegionMonitor regions_;  // region and group metrics (analysis/regions.hpp)
 };

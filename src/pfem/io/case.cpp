@@ -306,6 +306,14 @@ void parse_remeshing(Node n, RemeshConfig& r, std::vector<std::string>& warnings
   r.every = static_cast<int>(n.integer_or("every", 1, 0, INT_MAX));
   r.smoothing = n.choice_or("smoothing", "incremental", {"incremental", "total"});
   r.keep_element_state = n.flag_or("keep_element_state", false);
+  r.merge_distance = n.number_or("merge_distance", 0.0, ge(0));
+  if (r.merge_distance > 0.5)
+    fail(n.at("merge_distance"),
+         num(r.merge_distance) +
+             " would merge particles of an undistorted lattice (their neighbours are 1 h0 "
+             "apart); use about 0.05-0.2");
+  if (r.merge_distance > 0 && r.every == 0)
+    fail(n.at("merge_distance"), "needs remeshing (every > 0): merged particles leave the mesh");
   n.finish();
 }
 

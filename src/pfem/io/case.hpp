@@ -184,6 +184,10 @@ struct RemeshConfig {
   // An element of the new mesh with the same three particles as one of the old mesh keeps that
   // element's Gauss-point state instead of the average of its nodes (no remeshing jump there).
   bool keep_element_state = false;
+  // Two particles of a body closer than this times their initial spacing h0 are merged: the
+  // one with the larger index follows the other from then on (0 = off). See
+  // docs/case-file.md#remeshing.
+  double merge_distance = 0;
 };
 
 struct ProbeConfig {

@@ -124,6 +124,44 @@ std::size_t Simulation::free_particle_count() const {
   return k;
 }
 
+std::size_t Simulation::merge_crowded_particles(const std::vector<Triangle>& triangles) {
+  // Two particles joined by an edge of `triangles` that have come closer than merge_distance
+  // times their initial spacing make needle triangles, which a tiny relative motion inverts
+  // (a fixed particle set under large strains crowds particles along the compression
+  // direction). The one with the larger index then follows the other: it leaves the mesh and
+  // moves with it, and the pair moves with their summed mass and their common momentum. Both
+  // keep their identity and mass (regions, output), so the particle set stays the same.
+  Particles& P = model_.particles;
+  const double ratio = config_.remesh.merge_distance;
+  const std::size_t merged_before = merged_count_;
+  if (merged_into_.empty()) {
+    merged_into_.assign(P.size(), -1);
+    moving_mass_ = P.mass;
+  }
+  std::vector<uint8_t> held(P.size(), 0);  // particles with prescribed motion never merge
+  for (const DirichletCondition& d : model_.dirichlet)
+    for (int32_t i : d.particles) held[i] = 1;
+  for (const Triangle& t : triangles)
+    for (int a = 0; a < 3; ++a) {
+      int32_t i = t[a], j = t[(a + 1) % 3];
+      if (merged_into_[i] >= 0 || merged_into_[j] >= 0 || held[i] || held[j]) continue;
+      const double limit = ratio * 0.5 * (initial_h_[i] + initial_h_[j]);
+      if (!((P.x[i] - P.x[j]).squaredNorm() < limit * limit)) continue;
+      if (i > j) std::swap(i, j);  // j follows i
+      const double mi = moving_mass_[i], mj = moving_mass_[j], m = mi + mj;
+      if (m > 0) {
+        P.v[i] = (mi * P.v[i] + mj * P.v[j]) / m;
+        P.a[i] = (mi * P.a[i] + mj * P.a[j]) / m;
+      }
+      moving_mass_[i] = m;
+      merged_into_[j] = i;
+      P.x[j] = P.x[i];
+      P.v[j] = P.v[i], P.a[j] = P.a[i];
+      ++merged_count_;
+    }
+  return merged_count_ - merged_before;
+}
+
 void Simulation::remesh() {
   const auto t0 = Clock::now();
   Particles& P = model_.particles;
@@ -142,13 +180,38 @@ void Simulation::remesh() {
   const bool keep_connectivity = mesh_ever_built_ && config_.remesh.every == 0;
   for (std::size_t b = 0; b < model_.bodies.size(); ++b) {
     Body& body = model_.bodies[b];
-    const auto& ids = body.particles;
+    // remeshing.merge_distance: merged particles are not meshed (they follow their partner).
+    const bool merging = config_.remesh.merge_distance > 0 && mesh_ever_built_ &&
+                         !keep_connectivity && !has_self_contact(b);
+    // Pairs joined in the last mesh first; then pairs the new mesh joins (they may have come
+    // together within the step), remeshing without them (a few rounds at most).
+    if (merging) merge_crowded_particles(body.triangles);
+    const bool filtered = merging || !merged_into_.empty();
+    std::vector<int32_t> meshed;
+    auto list_meshed = [&] {
+      meshed.clear();
+      for (int32_t i : body.particles)
+        if (merged_into_.empty() || merged_into_[i] < 0) meshed.push_back(i);
+    };
+    if (filtered) list_meshed();
+    const auto& ids = filtered ? meshed : body.particles;
     std::vector<Vec2> pts(ids.size());
     for (std::size_t k = 0; k < ids.size(); ++k) pts[k] = P.x[ids[k]];
     BodyMesh mesh;
+    for (int round = 0; merging && round < 4; ++round) {
+      mesh = build_alpha_shape_mesh(pts, params);
+      std::vector<Triangle> global(mesh.triangles.size());
+      for (std::size_t e = 0; e < global.size(); ++e)
+        for (int a = 0; a < 3; ++a) global[e][a] = ids[mesh.triangles[e][a]];
+      if (merge_crowded_particles(global) == 0) break;
+      list_meshed();
+      pts.resize(ids.size());
+      for (std::size_t k = 0; k < ids.size(); ++k) pts[k] = P.x[ids[k]];
+      mesh = BodyMesh{};
+    }
     // A body in self-contact keeps its previous connectivity when the new alpha shape would weld
     // two parts of its boundary together (see would_weld_self_contact).
-    if (!keep_connectivity) mesh = build_alpha_shape_mesh(pts, params);
+    if (!keep_connectivity && mesh.triangles.empty()) mesh = build_alpha_shape_mesh(pts, params);
     const bool keep_old = keep_connectivity || (mesh_ever_built_ && has_self_contact(b) &&
                                                 would_weld_self_contact(body, pts, mesh));
     if (keep_old) {
@@ -192,7 +255,17 @@ void Simulation::remesh() {
       P.is_free[i] = mesh.is_free[k];
       P.normal[i] = mesh.normals[k];
     }
+    if (!merged_into_.empty())
+      for (int32_t i : body.particles) {
+        if (merged_into_[i] < 0) continue;
+        const int32_t r = merge_root(i);
+        P.h[i] = P.h[r];
+        P.on_boundary[i] = 0;
+        P.is_free[i] = 0;
+        P.normal[i] = Vec2::Zero();
+      }
   }
+  if (initial_h_.empty() && config_.remesh.merge_distance > 0) initial_h_ = P.h;
   times_.remesh += seconds_since(t0);
   const auto t1 = Clock::now();
   interpolate_to_gauss_points(triangles_, P.state, gauss_old_);
@@ -232,7 +305,8 @@ std::vector<Vec2> Simulation::external_forces(double t) const {
   const double t_new = t;
   // Gravity (lumped) and surface loads.
   std::vector<Vec2> fext(n, Vec2::Zero());
-  for (std::size_t i = 0; i < n; ++i) fext[i] = P.mass[i] * model_.gravity;
+  for (std::size_t i = 0; i < n; ++i)
+    fext[i] = is_merged(i) ? Vec2::Zero() : Vec2(moving_mass(i) * model_.gravity);
   for (const SurfaceLoad& load : model_.loads) {
     const double f = load.factor(t_new);
     if (load.type == "point_force") {
@@ -844,7 +918,7 @@ StepReport Simulation::advance(double dt) {
     for (std::size_t i = 0; i < n; ++i) {
       Vec2 inertia = Vec2::Zero();
       if (scheme.dynamic && in_mesh[i])
-        inertia = P.mass[i] * ((1 - scheme.alpha_b) * a_new[i] + scheme.alpha_b * P.a[i] +
+        inertia = moving_mass(i) * ((1 - scheme.alpha_b) * a_new[i] + scheme.alpha_b * P.a[i] +
                                rayleigh_a * v_new[i]);
       residual[i] = in_mesh[i] ? Vec2(fext[i] - fint[i] - inertia) : Vec2::Zero();
       ref_parts[0] += fint[i].squaredNorm() + inertia.squaredNorm();
@@ -855,7 +929,7 @@ StepReport Simulation::advance(double dt) {
         rhs[q] = residual[i][c];
         res += residual[i][c] * residual[i][c];
         if (diagonal[q] >= 0)
-          K.valuePtr()[diagonal[q]] += P.mass[i] * (c_acc + rayleigh_a * c_vel);
+          K.valuePtr()[diagonal[q]] += moving_mass(i) * (c_acc + rayleigh_a * c_vel);
       }
     }
     ref = std::sqrt(std::max(ref_parts[0], ref_parts[1]));
@@ -1110,6 +1184,7 @@ StepReport Simulation::advance(double dt) {
 
   double work = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    if (is_merged(i)) continue;  // moved with its partner below
     if (in_mesh[i]) {
       work += 0.5 * (last_external_[i] + fext[i]).dot(du[i]);
       if (scheme.dynamic) {
@@ -1131,6 +1206,15 @@ StepReport Simulation::advance(double dt) {
       P.v[i] += dt * model_.gravity;
       P.a[i] = model_.gravity;
     }
+    previous_increment_[i] = du[i];
+  }
+  // Merged particles (remeshing.merge_distance) move with, and take the state of, their partner.
+  for (std::size_t i = 0; i < merged_into_.size(); ++i) {
+    if (merged_into_[i] < 0) continue;
+    const int32_t r = merge_root(static_cast<int32_t>(i));
+    du[i] = P.x[r] - P.x[i];
+    P.x[i] = P.x[r], P.v[i] = P.v[r], P.a[i] = P.a[r];
+    P.state[i] = P.state[r];
     previous_increment_[i] = du[i];
   }
   // Free particles in contact land inelastically (contact/interface_kernel.hpp).
@@ -1185,7 +1269,6 @@ void Simulation::check_contact_time_step(double dt, double bossak_alpha) {
   // contact mode, Rayleigh damping too.
   if (bossak_alpha != 0 || config_.time.rayleigh_mass > 0 || config_.time.rayleigh_stiffness > 0)
     return;
-  const Particles& P = model_.particles;
   for (std::size_t k = 0; k < interface_.size(); ++k) {
     if (!(interface_sigma_n_[k] < 0)) continue;
     const InterfaceElement& el = interface_[k];
@@ -1193,8 +1276,8 @@ void Simulation::check_contact_time_step(double dt, double bossak_alpha) {
     // element, interface_kernel.hpp); mass: the reduced mass of apex and base (a tool node has no
     // mass and stands for an infinitely heavy side).
     const double k_c = model_.contacts[el.pair].normal_penalty * el.weight / (el.hc * el.hc);
-    const double m_apex = P.mass[el.p];
-    const double m_base = (1 - el.xi) * P.mass[el.q1] + el.xi * P.mass[el.q2];
+    const double m_apex = moving_mass(el.p);
+    const double m_base = (1 - el.xi) * moving_mass(el.q1) + el.xi * moving_mass(el.q2);
     double inv_m = 0;
     if (m_apex > 0) inv_m += 1 / m_apex;
     if (m_base > 0) inv_m += 1 / m_base;

@@ -78,6 +78,8 @@ class Simulation {
   const std::vector<InterfaceElement>& interface_elements() const { return interface_; }
   const ContactStats& contact_stats() const { return contact_stats_; }
   std::size_t free_particle_count() const;
+  // Particles that follow another one (remeshing.merge_distance).
+  std::size_t merged_particle_count() const { return merged_count_; }
   // Recompute energies and mass integrals from the current state (after editing it directly).
   void compute_energies();
   // Warnings raised during the run (each kind once), oldest first, e.g. a penalty contact that
@@ -102,6 +104,23 @@ class Simulation {
   std::vector<StateVec> gauss_new_;   // trial state at t_{n+1}
   bool mesh_current_ = false;         // mesh built on the current particle positions
   bool mesh_ever_built_ = false;
+  // remeshing.merge_distance: each particle's h in the first mesh (the reference distance),
+  // the particle it follows (-1: none), and the mass each particle moves with (its own plus
+  // its followers'). Empty while the option is off or nothing has merged.
+  std::vector<double> initial_h_;
+  std::vector<int32_t> merged_into_;
+  std::vector<double> moving_mass_;
+  std::size_t merged_count_ = 0;
+  int32_t merge_root(int32_t i) const {
+    while (merged_into_[i] >= 0) i = merged_into_[i];
+    return i;
+  }
+  double moving_mass(std::size_t i) const {
+    return moving_mass_.empty() ? model_.particles.mass[i] : moving_mass_[i];
+  }
+  bool is_merged(std::size_t i) const { return !merged_into_.empty() && merged_into_[i] >= 0; }
+  // Merges the pairs of `triangles` (global ids) closer than merge_distance h0; returns how many.
+  std::size_t merge_crowded_particles(const std::vector<Triangle>& triangles);
   // remeshing.keep_element_state: how many elements of the last remesh kept their own state.
   std::size_t kept_elements_ = 0;
   bool interface_current_ = false;    // interface mesh built on the current positions
