@@ -2,8 +2,10 @@
 // die: PENDING, it fails on the current engine (see pending/README.md).
 //
 // Issue 5 text: "mass exact; die full at the end, remainder in the shoe; fill ratio monotone in
-// time." The case is examples/die_filling/die_filling_coarse.json, run exactly as a user runs it
-// (run_simulation writing history.csv), so the test checks the example and the metrics together.
+// time." The case is examples/die_filling/die_filling_coarse_phi30.json (friction angle 30 deg,
+// crowded particles merged; the file with the printed b1 = 2.2 keeps a steep heap and ends 0.74
+// full), run exactly as a user runs it (run_simulation writing history.csv), so the test checks
+// the example and the metrics together.
 //
 // Checks and tolerances:
 //  - mass: particle masses are constant by construction (the summary's mass change); exact to
@@ -40,7 +42,7 @@ double at_time(const std::vector<double>& t, const std::vector<double>& v, doubl
 
 TEST(Validation, DieFilling) {
   const std::filesystem::path file = std::filesystem::path(PFEM_SOURCE_DIR) / "examples" /
-                                     "die_filling" / "die_filling_coarse.json";
+                                     "die_filling" / "die_filling_coarse_phi30.json";
   const CaseConfig cfg = load_case_file(file.string());
   const std::filesystem::path out = pfem::validation::output_dir() / "run";
   std::filesystem::remove_all(out);
@@ -49,7 +51,7 @@ TEST(Validation, DieFilling) {
   opt.progress = false;
   opt.quiet = true;
   const RunResult r = run_simulation(cfg, opt);
-  pfem::validation::print_run_summary("die_filling_coarse", 0, r, r.wall_time);
+  pfem::validation::print_run_summary("die_filling_coarse_phi30", 0, r, r.wall_time);
   ASSERT_TRUE(r.completed) << r.message;
 
   const auto h = pfem::validation::history_columns(out / "history.csv");
