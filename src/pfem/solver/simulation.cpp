@@ -188,15 +188,18 @@ void Simulation::remesh() {
     if (merging) merge_crowded_particles(body.triangles);
     const bool filtered = merging || !merged_into_.empty();
     std::vector<int32_t> meshed;
-    auto list_meshed = [&] {
-      meshed.clear();
-      for (int32_t i : body.particles)
-        if (merged_into_.empty() || merged_into_[i] < 0) meshed.push_back(i);
-    };
-    if (filtered) list_meshed();
     const auto& ids = filtered ? meshed : body.particles;
-    std::vector<Vec2> pts(ids.size());
-    for (std::size_t k = 0; k < ids.size(); ++k) pts[k] = P.x[ids[k]];
+    std::vector<Vec2> pts;
+    auto gather = [&] {  // the particles to triangulate and their positions
+      if (filtered) {
+        meshed.clear();
+        for (int32_t i : body.particles)
+          if (merged_into_.empty() || merged_into_[i] < 0) meshed.push_back(i);
+      }
+      pts.resize(ids.size());
+      for (std::size_t k = 0; k < ids.size(); ++k) pts[k] = P.x[ids[k]];
+    };
+    gather();
     BodyMesh mesh;
     for (int round = 0; merging && round < 4; ++round) {
       mesh = build_alpha_shape_mesh(pts, params);
@@ -204,9 +207,7 @@ void Simulation::remesh() {
       for (std::size_t e = 0; e < global.size(); ++e)
         for (int a = 0; a < 3; ++a) global[e][a] = ids[mesh.triangles[e][a]];
       if (merge_crowded_particles(global) == 0) break;
-      list_meshed();
-      pts.resize(ids.size());
-      for (std::size_t k = 0; k < ids.size(); ++k) pts[k] = P.x[ids[k]];
+      gather();
       mesh = BodyMesh{};
     }
     // A body in self-contact keeps its previous connectivity when the new alpha shape would weld
