@@ -274,6 +274,21 @@ TEST(RegionDensity, UniformlyCompressedBlock) {
 
 // ---------------------------------------------------------------- parser
 
+// bulk_density where a region overlaps a body only by a thin strip: the bottom particle row of
+// the block lies inside a region 0.1 mm high, so the particle mass inside is a whole row
+// while the mesh inside is the 0.1 mm strip. The mesh-consistent bulk density stays the body's
+// 2.0 g/cm3 (mass inside / meshed volume inside would read about 2.5 times that).
+TEST(RegionMass, BulkDensityOfAThinOverlapIsTheBodyDensity) {
+  json j = block_case("plane_strain", {0, 0, 4, 2}, 0.5);
+  j["regions"] = json::parse(R"([{"name": "strip", "rectangle": [-1, -1, 5, 0.1]}])");
+  const RegionCase c(j);
+  const auto v = c.metrics();
+  EXPECT_NEAR(v[0].mesh_volume, 4 * 0.1 * 2.0, 1e-9);
+  const double naive = v[0].mass / v[0].mesh_volume / units::g_per_cm3;
+  EXPECT_GT(naive, 2.0 * 2.0);  // the row's mass over the strip's volume
+  EXPECT_NEAR(v[0].bulk_density, 2.0, 1e-9);
+}
+
 // `bodies`: a region over two blocks of different densities counts only the listed one (its
 // particles, its triangles, and mass_fraction relative to its own mass); an unknown name is an
 // input error naming regions[k].bodies[i].
@@ -299,8 +314,8 @@ TEST(RegionMass, BodiesFilterCountsOnlyTheListedBodies) {
   EXPECT_NEAR(v[0].mesh_volume, (8 + 4) * 2.0, 1e-9);
   EXPECT_NEAR(v[1].mean_density, 2.0, 1e-9);                  // the block alone
   EXPECT_NEAR(v[0].mean_density, (2.0 * 8 + 6.0 * 4) / 12, 1e-9);  // volume-weighted mix
-  // Bulk density = particle mass inside / mesh volume inside; at t = 0 the lumped masses of
-  // the whole bodies, over their whole meshes, give the same numbers.
+  // Bulk density: the particle masses spread over their lumped volumes. At t = 0 those masses
+  // are the lumped body masses, so each body's own density comes back.
   EXPECT_NEAR(v[1].bulk_density, 2.0, 1e-9);
   EXPECT_NEAR(v[0].bulk_density, (2.0 * 8 + 6.0 * 4) / 12, 1e-9);
   j["regions"][1]["bodies"] = json::parse(R"(["b", "tol"])");

@@ -277,7 +277,8 @@ std::vector<Vec2> current_polygon(const RegionSet::Region& region, const Model& 
 
 std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Model& model,
                                                  const std::vector<Triangle>& triangles,
-                                                 const std::vector<StateVec>& gauss_state) {
+                                                 const std::vector<StateVec>& gauss_state,
+                                                 const std::vector<double>* node_mass) {
   const Particles& P = model.particles;
   const std::size_t n = P.size();
   const std::size_t nr = set.regions.size();
@@ -331,8 +332,17 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
           group_mass[r][j] += P.mass[i];
   }
 
+  // Mesh-consistent particle densities m_a / V_a (V_a = lumped volume of the particle's
+  // triangles) for bulk_density.
+  const std::vector<double>& m_node = node_mass ? *node_mass : P.mass;
+  std::vector<double> lumped(n, 0.0);
+  for (const Triangle& t : triangles) {
+    const AreaMoments m = triangle_moments(P.x[t[0]], P.x[t[1]], P.x[t[2]]);
+    const double w = std::abs(volume_of(m, model.analysis, model.thickness)) / 3.0;
+    for (int32_t a : t) lumped[a] += w;
+  }
   // Triangles: exact clipped volume and mass of the mesh inside each region.
-  std::vector<double> mesh_mass(nr, 0.0);
+  std::vector<double> mesh_mass(nr, 0.0), lumped_mass(nr, 0.0);
   std::vector<Vec2> buf_a, buf_b;
   for (std::size_t e = 0; e < triangles.size(); ++e) {
     const Triangle& t = triangles[e];
@@ -340,6 +350,8 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
     Box tb;
     for (const Vec2& p : x) tb.add(p);
     const double rho = gauss_state[e][kDensityOffset];
+    double rho_lumped = 0;
+    for (int32_t a : t) rho_lumped += lumped[a] > 0 ? m_node[a] / lumped[a] / 3.0 : 0.0;
     for (std::size_t r = 0; r < nr; ++r) {
       if (!tb.overlaps(box[r]) || !set.regions[r].counts(P.body[t[0]])) continue;
       AreaMoments m;
@@ -353,6 +365,7 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
       const double vol = volume_of(m, model.analysis, model.thickness);
       out[r].mesh_volume += vol;
       mesh_mass[r] += rho * vol;
+      lumped_mass[r] += rho_lumped * vol;
     }
   }
 
@@ -362,7 +375,8 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
     v.mass_fraction = reg.bodies_mass > 0 ? v.mass / reg.bodies_mass : 0.0;
     v.fill_ratio = v.volume > 0 ? v.mesh_volume / v.volume : 0.0;
     v.mean_density = v.mesh_volume > 0 ? mesh_mass[r] / v.mesh_volume / units::g_per_cm3 : 0.0;
-    v.bulk_density = v.mesh_volume > 0 ? v.mass / v.mesh_volume / units::g_per_cm3 : 0.0;
+    v.bulk_density =
+        v.mesh_volume > 0 ? lumped_mass[r] / v.mesh_volume / units::g_per_cm3 : 0.0;
     for (std::size_t j = 0; j < reg.groups.size(); ++j) {
       const double m0 = set.groups[size_t(reg.groups[j])].initial_mass;
       v.group_in[j] = m0 > 0 ? group_mass[r][j] / m0 : 0.0;
@@ -450,21 +464,23 @@ std::string RegionMonitor::csv_header() const {
 }
 
 std::string RegionMonitor::csv_values(const Model& model, const std::vector<Triangle>& triangles,
-                                      const std::vector<StateVec>& gauss_state) const {
+                                      const std::vector<StateVec>& gauss_state,
+                                      const std::vector<double>* node_mass) const {
   if (!active()) return "";
   std::string s;
-  for (double v : region_column_values(set_, compute_region_metrics(set_, model, triangles,
-                                                                    gauss_state)))
+  for (double v : region_column_values(
+           set_, compute_region_metrics(set_, model, triangles, gauss_state, node_mass)))
     s += fmt::format(",{:.12g}", v);
   return s;
 }
 
 void RegionMonitor::add_summary(nlohmann::json& summary, const Model& model,
                                 const std::vector<Triangle>& triangles,
-                                const std::vector<StateVec>& gauss_state) const {
+                                const std::vector<StateVec>& gauss_state,
+                                const std::vector<double>* node_mass) const {
   if (!active()) return;
-  nlohmann::json s =
-      region_summary(set_, compute_region_metrics(set_, model, triangles, gauss_state));
+  nlohmann::json s = region_summary(
+      set_, compute_region_metrics(set_, model, triangles, gauss_state, node_mass));
   summary["regions"] = s["regions"];
   summary["groups"] = s["groups"];
 }

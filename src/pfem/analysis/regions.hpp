@@ -93,18 +93,23 @@ struct RegionValues {
   double mesh_volume = 0;     // mm^3, volume of the bodies' mesh inside the region
   double fill_ratio = 0;      // mesh_volume / volume
   double mean_density = 0;    // g/cm^3, ∫ρ dV / ∫dV over the mesh inside (0 when no mesh inside)
-  // g/cm^3, mass / mesh_volume: what weighing the powder inside and measuring the volume it
-  // occupies gives. Unlike mean_density it does not rest on the Gauss-point densities, which a
-  // crushed element can make arbitrarily large (0 when no mesh inside).
+  // g/cm^3, the mesh-consistent density: each particle's mass spread over its lumped volume
+  // (rho_a = m_a / sum_e w_e/3), averaged per triangle and integrated over the mesh inside like
+  // mean_density. It rests on the exact particle masses, not on the Gauss-point densities,
+  // which a crushed element can make arbitrarily large; over a whole body it integrates to the
+  // body's mass (0 when no mesh inside).
   double bulk_density = 0;
   std::vector<double> group_in;  // per group of Region::groups: mass inside / its initial mass
   double others_in = 0;       // others' mass inside / tracked_mass (when tracked)
 };
 
 // One pass over the particles and one over the triangles (bounding boxes first).
+// `node_mass`: the mass each particle carries in the mesh (Simulation::moving_masses(), which
+// adds merged followers to their partner); null: the particle masses.
 std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Model& model,
                                                  const std::vector<Triangle>& triangles,
-                                                 const std::vector<StateVec>& gauss_state);
+                                                 const std::vector<StateVec>& gauss_state,
+                                                 const std::vector<double>* node_mass = nullptr);
 
 // ---------------------------------------------------------------- output (driver)
 
@@ -126,12 +131,15 @@ class RegionMonitor {
   // ",col,col..." (empty when inactive).
   std::string csv_header() const;
   // ",v,v..." of the current state (empty when inactive).
+  // `node_mass` as in compute_region_metrics.
   std::string csv_values(const Model& model, const std::vector<Triangle>& triangles,
-                         const std::vector<StateVec>& gauss_state) const;
+                         const std::vector<StateVec>& gauss_state,
+                         const std::vector<double>* node_mass = nullptr) const;
   // Adds "regions" and "groups" to a summary.json object (nothing when inactive).
   void add_summary(nlohmann::json& summary, const Model& model,
                    const std::vector<Triangle>& triangles,
-                   const std::vector<StateVec>& gauss_state) const;
+                   const std::vector<StateVec>& gauss_state,
+                   const std::vector<double>* node_mass = nullptr) const;
   // VTU point field `group`: first group index per particle, -1 none.
   std::vector<double> group_field() const;
 

@@ -138,7 +138,9 @@ class RunWriter {
     for (double w : sim.tool_work()) history_ << fmt::format(",{:.10g}", w);
     for (const Probe& p : sim.model().probes)
       history_ << fmt::format(",{:.12g}", probe_value(sim, p));
-    history_ << regions_.csv_values(sim.model(), sim.triangles(), sim.gauss_state()) << "\n";
+    history_ << regions_.csv_values(sim.model(), sim.triangles(), sim.gauss_state(),
+                                    &sim.moving_masses())
+             << "\n";
     history_.flush();
   }
 
@@ -306,7 +308,7 @@ class RunWriter {
                           {"assemble", t.assemble},
                           {"solve", t.solve},       {"transfer", t.transfer},
                           {"output", t.output}};
-    regions_.add_summary(j, sim.model(), sim.triangles(), sim.gauss_state());
+    regions_.add_summary(j, sim.model(), sim.triangles(), sim.gauss_state(), &sim.moving_masses());
     write_text_atomic(dir_ / "summary.json", j.dump(2) + "\n");
   }
 

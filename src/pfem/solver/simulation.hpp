@@ -80,6 +80,10 @@ class Simulation {
   std::size_t free_particle_count() const;
   // Particles that follow another one (remeshing.merge_distance).
   std::size_t merged_particle_count() const { return merged_count_; }
+  // The mass each particle moves with: its own plus that of the particles merged into it.
+  const std::vector<double>& moving_masses() const {
+    return moving_mass_.empty() ? model_.particles.mass : moving_mass_;
+  }
   // Recompute energies and mass integrals from the current state (after editing it directly).
   void compute_energies();
   // Warnings raised during the run (each kind once), oldest first, e.g. a penalty contact that
