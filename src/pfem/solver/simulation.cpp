@@ -137,10 +137,11 @@ std::size_t Simulation::merge_crowded_particles(const std::vector<Triangle>& tri
   if (merged_into_.empty()) {
     merged_into_.assign(P.size(), -1);
     moving_mass_ = P.mass;
+    merge_held_.assign(P.size(), 0);  // particles with prescribed motion never merge
+    for (const DirichletCondition& d : model_.dirichlet)
+      for (int32_t i : d.particles) merge_held_[i] = 1;
   }
-  std::vector<uint8_t> held(P.size(), 0);  // particles with prescribed motion never merge
-  for (const DirichletCondition& d : model_.dirichlet)
-    for (int32_t i : d.particles) held[i] = 1;
+  const std::vector<uint8_t>& held = merge_held_;
   for (const Triangle& t : triangles)
     for (int a = 0; a < 3; ++a) {
       int32_t i = t[a], j = t[(a + 1) % 3];

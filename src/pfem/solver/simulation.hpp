@@ -114,6 +114,7 @@ class Simulation {
   std::vector<double> initial_h_;
   std::vector<int32_t> merged_into_;
   std::vector<double> moving_mass_;
+  std::vector<uint8_t> merge_held_;  // particles with a boundary condition (never merged)
   std::size_t merged_count_ = 0;
   int32_t merge_root(int32_t i) const {
     while (merged_into_[i] >= 0) i = merged_into_[i];
