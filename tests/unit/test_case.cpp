@@ -205,6 +205,7 @@ TEST(CaseParser, ResolvedJsonHasDefaultsAndParsesToTheSameCase) {
   EXPECT_DOUBLE_EQ(r["remeshing"]["alpha"].get<double>(), 1.2);
   EXPECT_EQ(r["remeshing"]["every"].get<int>(), 1);
   EXPECT_DOUBLE_EQ(r["remeshing"]["merge_distance"].get<double>(), 0.0);  // off
+  EXPECT_DOUBLE_EQ(r["remeshing"]["tool_overlap_depth"].get<double>(), 0.05);
   EXPECT_EQ(r["time"]["scheme"], "quasi_static");
   EXPECT_DOUBLE_EQ(r["time"]["newmark"]["beta"].get<double>(), 0.25);
   EXPECT_EQ(r["newton"]["max_iterations"].get<int>(), 25);
@@ -556,6 +557,12 @@ TEST(CaseParser, RejectsBadInputWithThePathInTheMessage) {
       {"merging without remeshing",
        [](json& j) { j["remeshing"] = {{"merge_distance", 0.1}, {"every", 0}}; },
        "remeshing.merge_distance: needs remeshing (every > 0)"},
+      {"negative tool overlap depth",
+       [](json& j) { j["remeshing"] = {{"tool_overlap_depth", -0.01}}; },
+       "remeshing.tool_overlap_depth: must be >= 0, got -0.01"},
+      {"tool overlap depth too large",
+       [](json& j) { j["remeshing"] = {{"tool_overlap_depth", 5}}; },
+       "remeshing.tool_overlap_depth: 5 would keep triangles that a tool passes through"},
       {"no materials", [](json& j) { j["materials"] = json::object(); },
        "materials: define at least one material"},
       {"unknown material type", [](json& j) { j["materials"]["steel"]["type"] = "drucker_prager"; },

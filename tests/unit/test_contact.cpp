@@ -613,3 +613,42 @@ TEST(InterfaceMesh, FreeParticleNearAToolGetsAnElementInDynamicRunsOnly) {
     EXPECT_TRUE(build_contact_interface(in).empty());
   }
 }
+
+// App. II.B extended base next to a wall, as traced in the coarse die filling (coordinates
+// relative to the particle on the wall, spacings of that mesh): a loose body touches a rigid
+// wall (x = 0, tool material at x > 0, h = 2.5) with one particle A (h = 7.7), and its free
+// surface leaves the wall from A at 30 degrees. The wall node W 1.34 below A projects just
+// beyond A on that slanted edge (xi ~ -0.05, inside the 0.1 margin) and lies 1.16 behind the
+// edge's line, but it is outside the body: the body's side below A leaves the wall. An element
+// of W on the slanted edge would see a penetration of 1.16 (0.15 h) that nothing pushed at t_n,
+// and the penalty would throw A off the wall (in the die filling: 4 m/s, the kinetic energy
+// times 7 in one step). It must not be made; no element starts from a penetration.
+TEST(InterfaceMesh, WallNodeBeyondTheEndOfASlantedEdgeIsNotPenetrating) {
+  TwoBlocks tb;
+  ContactBoundary body;
+  body.entity = 0;
+  const std::vector<Vec2> loop = {{0, 0}, {-12.6, 7.3}, {-14, -10}, {-4, -10}, {-1.9, -6.7}};
+  const std::vector<double> h = {7.7, 7.6, 3.2, 3.2, 3.2};
+  double twice_area = 0;
+  for (std::size_t k = 0; k < loop.size(); ++k) {
+    tb.x.push_back(loop[k]), tb.h.push_back(h[k]), tb.entity.push_back(0);
+    const Vec2& a = loop[k];
+    const Vec2& b = loop[(k + 1) % loop.size()];
+    twice_area += a.x() * b.y() - b.x() * a.y();
+    body.edges.push_back({int32_t(k), int32_t((k + 1) % loop.size())});
+  }
+  ASSERT_GT(twice_area, 0);  // counter-clockwise: material on the left
+  tb.boundaries.push_back(body);
+  add_polyline(tb, {{0, 8.66}, {0, -11.34}}, 2.5, 1);  // left of the downward wall: x > 0
+  const int32_t w = node_at(tb, {0, -1.34}, 1);
+  ASSERT_GE(w, 0);
+  tb.pairs = {pair_of_entities(0, 1, 0.1)};
+  InterfaceStats st;
+  const auto els = tb.build(&st);
+  for (const auto& el : els) {
+    if (tb.entity[el.p] == tb.entity[el.q1]) continue;
+    EXPECT_GE(el.gap0, -1e-12) << "apex " << el.p << " base " << el.q1 << "-" << el.q2
+                               << " xi " << el.xi;
+  }
+  EXPECT_GE(st.rejected_outside, 1u);  // the slanted edge's element of W was considered
+}

@@ -1,5 +1,6 @@
 // Unit tests of the Delaunay + alpha-shape mesher (src/pfem/geometry).
 #include "pfem/geometry/alpha_shape_mesh.hpp"
+#include "pfem/geometry/wall_overlap.hpp"
 
 #include <gtest/gtest.h>
 
@@ -454,4 +455,39 @@ TEST(AlphaShape, StronglyJitteredCloudHasNoSpuriousHoles) {
 }
 
 }  // namespace
+// segment_depth_in_triangle: the largest over the segment of the smallest distance to the three
+// edge lines. Right triangle (0,0), (2,0), (0,2): inradius r = 2 / (2 + sqrt 2).
+TEST(WallOverlap, SegmentDepthInATriangle) {
+  const Vec2 a(0, 0), b(2, 0), c(0, 2);
+  const double r = 2.0 / (2.0 + std::sqrt(2.0));
+  // Through the incentre (r, r), parallel to the x axis: deepest at the incentre.
+  EXPECT_NEAR(segment_depth_in_triangle(a, b, c, Vec2(-1, r), Vec2(3, r)), r, 1e-12);
+  // Ending inside: the deepest point is the end (0.5, 0.25), 0.25 above the bottom edge.
+  EXPECT_NEAR(segment_depth_in_triangle(a, b, c, Vec2(0.5, -1), Vec2(0.5, 0.25)), 0.25, 1e-12);
+  // Along the bottom edge: depth 0; below it: negative (misses).
+  EXPECT_NEAR(segment_depth_in_triangle(a, b, c, Vec2(-1, 0), Vec2(3, 0)), 0.0, 1e-12);
+  EXPECT_LT(segment_depth_in_triangle(a, b, c, Vec2(-1, -0.1), Vec2(3, -0.1)), 0.0);
+  // Beyond the hypotenuse.
+  EXPECT_LT(segment_depth_in_triangle(a, b, c, Vec2(3, 0), Vec2(0, 3)), 0.0);
+}
+
+// A tool occupying the quadrant x < 0, y < 0 (its corner at the origin, boundary (-3, 0) ->
+// (0, 0) -> (0, -3)) and particles around the corner: on its top face, on its side and outside.
+// The triangle that joins the top-face particle (-1, 0.01) to the side particle (0.01, -1)
+// across the corner covers it (the corner alone is 0.45 deep, h = 1) and is flagged; the
+// triangles that rest on a face (particles 0.01 off it) are not, at the 0.05 h threshold.
+TEST(WallOverlap, TriangleAcrossAConvexToolCornerIsFlagged) {
+  const std::vector<Vec2> pts = {{-1, 0.01}, {0.01, -1}, {1, 1}, {-2, 0.01}, {-1.5, 1}};
+  const std::vector<double> h(pts.size(), 1.0);
+  const std::vector<Triangle> tris = {{0, 1, 2}, {3, 0, 4}, {0, 2, 4}};
+  const std::vector<WallSegment> walls = {{{-3, 0}, {0, 0}}, {{0, 0}, {0, -3}}};
+  const auto flags = triangles_covering_walls(pts, tris, h, walls, 0.05);
+  ASSERT_EQ(flags.size(), 3u);
+  EXPECT_EQ(flags[0], 1);  // across the corner
+  EXPECT_EQ(flags[1], 0);  // resting on the top face
+  EXPECT_EQ(flags[2], 0);  // above the corner, away from the tool
+  // No point is deeper than the triangle's inradius (0.51): a threshold of 0.8 keeps it.
+  EXPECT_EQ(triangles_covering_walls(pts, tris, h, walls, 0.8)[0], 0);
+}
+
 }  // namespace pfem

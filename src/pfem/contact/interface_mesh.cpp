@@ -194,83 +194,8 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     incident[e[0]].push_back(int32_t(k));
     incident[e[1]].push_back(int32_t(k));
   }
-  std::unordered_map<uint64_t, char> made;  // (apex, base start) of the elements made so far
-  // Makes the element (apex p, base q1->q2) if its projection falls on the (extended) base.
-  auto make = [&](int32_t p, int32_t q1, int32_t q2, int32_t pair, bool redirected) {
-    InterfaceElement el;
-    el.p = p, el.q1 = q1, el.q2 = q2, el.pair = pair;
-    const Vec2 d = X[q2] - X[q1];
-    el.hc = d.norm();
-    if (!(el.hc > 0)) return false;
-    el.tangent = d / el.hc;
-    el.normal = Vec2(el.tangent.y(), -el.tangent.x());
-    el.xi = (X[p] - X[q1]).dot(el.tangent) / el.hc;
-    if (el.xi < -in.projection_margin || el.xi > 1 + in.projection_margin) return false;
-    // A redirected link must join two facing surfaces (opposed normals) across a small gap.
-    if (redirected && (normal[p].dot(el.normal) > -0.5 ||
-                       std::abs((X[p] - X[q1]).dot(el.normal)) > 0.5 * H[p]))
-      return false;
-    if (!made.emplace(edge_key(p, q1), 1).second) return true;  // already there
-    el.gap0 = (X[p] - X[q1]).dot(el.normal) - pairs[pair].reference_gap;
-    // Axisymmetric: revolve at the mean radius of q1, q2 and the projection of p. For an apex
-    // above a base end (xi = 0 or 1) this is r_p +- h_c/3, which makes the element force
-    // pi h_c sigma (r_p +- h_c/3) the consistent integral of N_p 2 pi r over that half of the
-    // apex's contact area: the axisymmetric patch test is exact, including the node on the axis
-    // (r_p = 0, which the projection radius alone would give no weight).
-    const double r_proj = (X[q1] + el.xi * d).x();
-    const double r_mean = (X[q1].x() + X[q2].x() + r_proj) / 3.0;
-    el.weight = 0.5 * el.hc * el.hc *
-                (in.analysis == AnalysisType::Axisymmetric ? 2 * M_PI * r_mean : in.thickness);
-    out.push_back(el);
-    return true;
-  };
-
-  for (const Triangle& t : tris) {
-    // A gap triangle holds a boundary edge reversed: the owner's material is on the other side.
-    for (int k = 0; k < 3; ++k) {
-      const int32_t u = global[t[k]], v = global[t[(k + 1) % 3]], w = global[t[(k + 2) % 3]];
-      auto owner = edge_owner.find(edge_key(v, u));
-      if (owner == edge_owner.end()) continue;
-      const int32_t base_entity = owner->second, apex_entity = E[w];
-      const int32_t pair = pair_of[base_entity * n_entities + apex_entity];
-      ++st.gap_triangles;
-      if (pair < 0) {
-        ++st.rejected_pair;
-        continue;
-      }
-      if (base_entity == apex_entity && (adjacent(w, u) || adjacent(w, v))) continue;
-      const Vec2 &a = pts[t[0]], &b = pts[t[1]], &c = pts[t[2]];
-      const double h_mean = (H[u] + H[v] + H[w]) / 3.0;
-      if (circumradius(a, b, c) > pairs[pair].reach_alpha * h_mean) {
-        ++st.rejected_reach;
-        continue;
-      }
-      if (make(w, v, u, pair, false)) continue;
-      // App. II.B: the apex projects outside the base (a coarse node facing a fine segment far
-      // from it). Rather than leave the base's nodes unsupported, link each of them to the
-      // segment next to w on w's boundary that it faces.
-      bool linked = false;
-      auto it = prev_next.find(w);
-      if (it != prev_next.end())
-        for (int32_t c_node : {u, v}) {
-          const auto& pn = it->second;
-          if (pn[0] >= 0) linked |= make(c_node, pn[0], w, pair, true);
-          if (pn[1] >= 0) linked |= make(c_node, w, pn[1], pair, true);
-        }
-      if (!linked) ++st.rejected_projection;
-    }
-  }
-
-  // ---- Second pass: node-to-segment elements where the gap triangulation cannot serve. -------
-  // Partners of each entity (self-contact is left to the gap triangulation) and the mean
-  // boundary spacing of each entity (grid cell, reach of free particles).
-  std::vector<std::vector<std::pair<int32_t, int32_t>>> partners(n_entities);  // (pair, entity)
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const int a = pairs[k].a_index, b = pairs[k].b_index;
-    if (a == b) continue;
-    partners[a].emplace_back(int32_t(k), b);
-    partners[b].emplace_back(int32_t(k), a);
-  }
+  // Mean boundary spacing of each entity and a grid of all boundary segments, for the inside
+  // test (probe) of both passes.
   std::vector<double> h_sum(n_entities, 0.0), h_count(n_entities, 0.0);
   for (int32_t g : global) h_sum[E[g]] += H[g], h_count[E[g]] += 1;
   double cell = 0;  // the mean boundary spacing
@@ -349,6 +274,99 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     pr.side = material ? -pr.distance : pr.distance;
     return pr;
   };
+
+  std::unordered_map<uint64_t, char> made;  // (apex, base start) of the elements made so far
+  // Makes the element (apex p, base q1->q2) if its projection falls on the (extended) base.
+  auto make = [&](int32_t p, int32_t q1, int32_t q2, int32_t pair, bool redirected) {
+    InterfaceElement el;
+    el.p = p, el.q1 = q1, el.q2 = q2, el.pair = pair;
+    const Vec2 d = X[q2] - X[q1];
+    el.hc = d.norm();
+    if (!(el.hc > 0)) return false;
+    el.tangent = d / el.hc;
+    el.normal = Vec2(el.tangent.y(), -el.tangent.x());
+    el.xi = (X[p] - X[q1]).dot(el.tangent) / el.hc;
+    if (el.xi < -in.projection_margin || el.xi > 1 + in.projection_margin) return false;
+    // A redirected link must join two facing surfaces (opposed normals) across a small gap.
+    if (redirected && (normal[p].dot(el.normal) > -0.5 ||
+                       std::abs((X[p] - X[q1]).dot(el.normal)) > 0.5 * H[p]))
+      return false;
+    const double gap0 = (X[p] - X[q1]).dot(el.normal) - pairs[pair].reference_gap;
+    // Over the extension of the base (App. II.B) the line of q1 q2 no longer bounds the partner:
+    // an apex behind that line next to a convex corner of the partner (a particle touching a
+    // wall below a slanted free surface that ends at the wall) is outside it, and the line gap,
+    // up to margin x h_c x tan(corner angle) deep, would fire a penalty force that nothing
+    // resisted at t_n. Such a "penetration" is checked against the partner's outline; if the
+    // apex is outside, the element is not made: the partner's segment that the apex faces
+    // serves it (here or in the node-to-segment pass).
+    if ((el.xi < 0 || el.xi > 1) && gap0 < 0 && E[p] != E[q1]) {
+      const Vec2& end = el.xi < 0 ? X[q1] : X[q2];
+      const Probe pr = probe(X[p], E[q1], 1.001 * (X[p] - end).norm() + 1e-12);
+      if (pr.edge >= 0 && pr.side >= pairs[pair].reference_gap) {
+        ++st.rejected_outside;
+        return false;
+      }
+    }
+    if (!made.emplace(edge_key(p, q1), 1).second) return true;  // already there
+    el.gap0 = gap0;
+    // Axisymmetric: revolve at the mean radius of q1, q2 and the projection of p. For an apex
+    // above a base end (xi = 0 or 1) this is r_p +- h_c/3, which makes the element force
+    // pi h_c sigma (r_p +- h_c/3) the consistent integral of N_p 2 pi r over that half of the
+    // apex's contact area: the axisymmetric patch test is exact, including the node on the axis
+    // (r_p = 0, which the projection radius alone would give no weight).
+    const double r_proj = (X[q1] + el.xi * d).x();
+    const double r_mean = (X[q1].x() + X[q2].x() + r_proj) / 3.0;
+    el.weight = 0.5 * el.hc * el.hc *
+                (in.analysis == AnalysisType::Axisymmetric ? 2 * M_PI * r_mean : in.thickness);
+    out.push_back(el);
+    return true;
+  };
+
+  for (const Triangle& t : tris) {
+    // A gap triangle holds a boundary edge reversed: the owner's material is on the other side.
+    for (int k = 0; k < 3; ++k) {
+      const int32_t u = global[t[k]], v = global[t[(k + 1) % 3]], w = global[t[(k + 2) % 3]];
+      auto owner = edge_owner.find(edge_key(v, u));
+      if (owner == edge_owner.end()) continue;
+      const int32_t base_entity = owner->second, apex_entity = E[w];
+      const int32_t pair = pair_of[base_entity * n_entities + apex_entity];
+      ++st.gap_triangles;
+      if (pair < 0) {
+        ++st.rejected_pair;
+        continue;
+      }
+      if (base_entity == apex_entity && (adjacent(w, u) || adjacent(w, v))) continue;
+      const Vec2 &a = pts[t[0]], &b = pts[t[1]], &c = pts[t[2]];
+      const double h_mean = (H[u] + H[v] + H[w]) / 3.0;
+      if (circumradius(a, b, c) > pairs[pair].reach_alpha * h_mean) {
+        ++st.rejected_reach;
+        continue;
+      }
+      if (make(w, v, u, pair, false)) continue;
+      // App. II.B: the apex projects outside the base (a coarse node facing a fine segment far
+      // from it). Rather than leave the base's nodes unsupported, link each of them to the
+      // segment next to w on w's boundary that it faces.
+      bool linked = false;
+      auto it = prev_next.find(w);
+      if (it != prev_next.end())
+        for (int32_t c_node : {u, v}) {
+          const auto& pn = it->second;
+          if (pn[0] >= 0) linked |= make(c_node, pn[0], w, pair, true);
+          if (pn[1] >= 0) linked |= make(c_node, w, pn[1], pair, true);
+        }
+      if (!linked) ++st.rejected_projection;
+    }
+  }
+
+  // ---- Second pass: node-to-segment elements where the gap triangulation cannot serve. -------
+  // Partners of each entity (self-contact is left to the gap triangulation).
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> partners(n_entities);  // (pair, entity)
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const int a = pairs[k].a_index, b = pairs[k].b_index;
+    if (a == b) continue;
+    partners[a].emplace_back(int32_t(k), b);
+    partners[b].emplace_back(int32_t(k), a);
+  }
   // A node is "served" in a pair by an element of that pair that moves it: as the apex, or as a
   // base node with a weight (1 - xi or xi) of at least 1/4; "held" when such an element is also
   // closed at t_n (gap0 <= 0).

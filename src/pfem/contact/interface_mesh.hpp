@@ -38,6 +38,8 @@ struct InterfaceStats {
   std::size_t rejected_reach = 0;    // circumradius > reach_alpha * h
   std::size_t rejected_projection = 0;  // p projects outside the extended base (App. II.B)
   std::size_t rejected_pair = 0;     // the two entities are not a declared pair
+  // apex behind the extended base line (xi outside [0, 1]) but outside the partner's outline
+  std::size_t rejected_outside = 0;
   // Node-to-segment elements (second pass), counted per (node, pair):
   std::size_t penetrated = 0;        // nodes inside a partner that no closed gap element holds
   std::size_t approaching = 0;       // nodes within one h of a partner that no gap element serves

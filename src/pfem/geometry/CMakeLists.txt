@@ -1,1 +1,1 @@
-target_sources(pfem PRIVATE alpha_shape_mesh.cpp constrained_delaunay.cpp)
+target_sources(pfem PRIVATE alpha_shape_mesh.cpp constrained_delaunay.cpp wall_overlap.cpp)

@@ -314,6 +314,13 @@ void parse_remeshing(Node n, RemeshConfig& r, std::vector<std::string>& warnings
              "apart); use about 0.05-0.2");
   if (r.merge_distance > 0 && r.every == 0)
     fail(n.at("merge_distance"), "needs remeshing (every > 0): merged particles leave the mesh");
+  r.tool_overlap_depth = n.number_or("tool_overlap_depth", 0.05, ge(0));
+  if (r.tool_overlap_depth > 0.5)
+    fail(n.at("tool_overlap_depth"),
+         num(r.tool_overlap_depth) +
+             " would keep triangles that a tool passes through the middle of (the centre of an "
+             "equilateral triangle of side h is 0.29 h from its edges); use about 0.05, or 0 "
+             "to turn the check off");
   n.finish();
 }
 

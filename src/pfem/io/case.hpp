@@ -188,6 +188,9 @@ struct RemeshConfig {
   // one with the larger index follows the other from then on (0 = off). See
   // docs/case-file.md#remeshing.
   double merge_distance = 0;
+  // After a remeshing, body triangles that a paired rigid tool reaches into deeper than this
+  // times their h are removed (geometry/wall_overlap.hpp; 0 = off).
+  double tool_overlap_depth = 0.05;
 };
 
 struct ProbeConfig {

@@ -5,6 +5,7 @@
 #include "pfem/contact/interface_kernel.hpp"
 #include "pfem/fem/fbar.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
+#include "pfem/geometry/wall_overlap.hpp"
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
@@ -216,6 +217,7 @@ void Simulation::remesh() {
     if (!keep_connectivity && mesh.triangles.empty()) mesh = build_alpha_shape_mesh(pts, params);
     const bool keep_old = keep_connectivity || (mesh_ever_built_ && has_self_contact(b) &&
                                                 would_weld_self_contact(body, pts, mesh));
+    if (!keep_old && mesh_ever_built_) drop_triangles_covering_tools(b, pts, mesh);
     if (keep_old) {
       mesh = BodyMesh{};
       // Keep the previous connectivity (remeshing disabled, or a self-contact weld avoided);
@@ -277,6 +279,31 @@ void Simulation::remesh() {
   mesh_current_ = true;
   mesh_ever_built_ = true;
   interface_current_ = false;
+}
+
+void Simulation::drop_triangles_covering_tools(std::size_t b, const std::vector<Vec2>& pts,
+                                               BodyMesh& mesh) const {
+  const double depth = config_.remesh.tool_overlap_depth;
+  if (!(depth > 0) || mesh.triangles.empty()) return;
+  const Particles& P = model_.particles;
+  std::vector<WallSegment> walls;
+  for (const Tool& t : model_.tools) {
+    bool paired = false;
+    for (const ContactPairConfig& c : model_.contacts)
+      paired |= (c.a_index == int(b) && c.b_index == t.entity) ||
+                (c.b_index == int(b) && c.a_index == t.entity);
+    if (!paired) continue;
+    for (const auto& e : t.edges) walls.push_back({P.x[e[0]], P.x[e[1]]});
+  }
+  if (walls.empty()) return;
+  const std::vector<uint8_t> covers =
+      triangles_covering_walls(pts, mesh.triangles, mesh.nodal_h, walls, depth);
+  std::size_t kept = 0;
+  for (std::size_t e = 0; e < mesh.triangles.size(); ++e)
+    if (!covers[e]) mesh.triangles[kept++] = mesh.triangles[e];
+  if (kept == mesh.triangles.size()) return;
+  mesh.triangles.resize(kept);
+  extract_boundary(pts, mesh);
 }
 
 void Simulation::set_initial_masses() {

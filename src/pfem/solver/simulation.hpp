@@ -157,6 +157,10 @@ class Simulation {
   // Flags of the elements of F-bar bodies (any: at least one).
   std::vector<uint8_t> fbar_elements(bool& any) const;
   bool has_self_contact(std::size_t body) const;
+  // Removes from a new body mesh the triangles that cover a rigid tool the body is paired
+  // with (geometry/wall_overlap.hpp) and refreshes its boundary.
+  void drop_triangles_covering_tools(std::size_t b, const std::vector<Vec2>& pts,
+                                     BodyMesh& mesh) const;
   bool would_weld_self_contact(const Body& body, const std::vector<Vec2>& pts,
                                const BodyMesh& mesh) const;
   std::vector<std::string> warnings_, warning_keys_;
