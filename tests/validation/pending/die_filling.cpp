@@ -3,7 +3,7 @@
 //
 // Issue 5 text: "mass exact; die full at the end, remainder in the shoe; fill ratio monotone in
 // time." The case is examples/die_filling/die_filling_coarse_phi30.json (friction angle 30 deg,
-// crowded particles merged; the file with the printed b1 = 2.2 keeps a steep heap and ends 0.74
+// crowded particles merged; the file with the printed b1 = 2.2 keeps a steep heap and ends 0.72
 // full), run exactly as a user runs it (run_simulation writing history.csv), so the test checks
 // the example and the metrics together.
 //
@@ -17,7 +17,7 @@
 //    the walls, which the monograph reports ("more voids near the die walls").
 //  - remainder in the shoe: shoe_mass_fraction > 0.01 at the end (the monograph: the shoe keeps
 //    a remainder because the powder dilates; one row of particles is ~5 % of the mass).
-//  - fill monotone: die_fill_ratio never drops by more than 0.01 between any two history rows.
+//  - fill monotone: die_fill_ratio never falls more than 0.01 below its running maximum.
 //    Powder that has entered the die does not leave it; the mesh area fluctuates as the alpha
 //    shape opens and closes triangles at the free surface, by about one boundary triangle
 //    (h^2/2 = 3.1 mm^2 of 5000 mm^2 per mm, 6e-4) per event. 0.01 is many such events at once.
@@ -72,9 +72,16 @@ TEST(Validation, DieFilling) {
   table.note("die mean density at the end [g/cm3]", h.at("die_mean_density").back());
   table.note("free particles at the end", h.at("free_particles").back());
 
-  double worst_drop = 0;
-  for (std::size_t i = 1; i < fill.size(); ++i)
-    worst_drop = std::max(worst_drop, fill[i - 1] - fill[i]);
+  // Monotone: the fill ratio never falls more than 0.01 below the highest value it has had (a
+  // slow decline, row by row below the tolerance, counts too). The drop between consecutive
+  // rows is reported as well.
+  double worst_drop = 0, worst_row_drop = 0, highest = 0;
+  for (std::size_t i = 0; i < fill.size(); ++i) {
+    if (i > 0) worst_row_drop = std::max(worst_row_drop, fill[i - 1] - fill[i]);
+    highest = std::max(highest, fill[i]);
+    worst_drop = std::max(worst_drop, highest - fill[i]);
+  }
+  table.note("largest drop of the fill ratio between consecutive rows", worst_row_drop);
 
   const double m0 = r.initial_mass, m1 = r.final_mass;
   EXPECT_TRUE(table.check_rel("particle mass, end / start", m1 / m0, 1.0, 1e-12));
@@ -82,5 +89,6 @@ TEST(Validation, DieFilling) {
   const double rem = shoe_mf.back();
   table.note("mass remaining in the shoe / total", rem);
   EXPECT_GT(rem, 0.01) << "no remainder in the shoe";
-  EXPECT_TRUE(table.check_abs("largest drop of the fill ratio between rows", worst_drop, 0.0, 0.01));
+  EXPECT_TRUE(table.check_abs("largest drop of the fill ratio below its running maximum",
+                              worst_drop, 0.0, 0.01));
 }

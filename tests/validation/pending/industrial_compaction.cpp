@@ -32,9 +32,9 @@
 //  4. mass exact: the particle masses are constant (relative 1e-12).
 // The experiment (Cuadro 4.10) is reported next to the monograph's and the computed values.
 //
-// What the run shows (668 particles, 274 increments with 42 cut-backs, about 9 s): global
-// density 6.826 (mesh) / 6.825 (mass balance); zones 6.857, 6.773, 6.768, 6.886 pass; zone 5 (the
-// boss) ends at 6.477 against 6.86 and FAILS check 3. In this profile the boss column has the
+// What the run shows (668 particles, 273 increments with 41 cut-backs, about 13 s): global
+// density 6.826 (mesh) / 6.825 (mass balance); zones 6.856, 6.773, 6.769, 6.886 pass; zone 5 (the
+// boss) ends at 6.479 against 6.86 and FAILS check 3. In this profile the boss column has the
 // lowest compression ratio (2.019 against 2.14 for its neighbours), so the miss comes from the
 // reconstruction (README, Results), not from a tolerance. The run is fragile: with the plain
 // Coulomb law it stops at t = 0.25 s (the slip direction of nearly sticking wall nodes flips
