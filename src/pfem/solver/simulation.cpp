@@ -217,7 +217,7 @@ void Simulation::remesh() {
     if (!keep_connectivity && mesh.triangles.empty()) mesh = build_alpha_shape_mesh(pts, params);
     const bool keep_old = keep_connectivity || (mesh_ever_built_ && has_self_contact(b) &&
                                                 would_weld_self_contact(body, pts, mesh));
-    if (!keep_old && mesh_ever_built_) drop_triangles_covering_tools(b, pts, mesh);
+    if (!keep_old && mesh_ever_built_) drop_triangles_covering_tools(b, ids, pts, mesh);
     if (keep_old) {
       mesh = BodyMesh{};
       // Keep the previous connectivity (remeshing disabled, or a self-contact weld avoided);
@@ -269,7 +269,9 @@ void Simulation::remesh() {
         P.normal[i] = Vec2::Zero();
       }
   }
-  if (initial_h_.empty() && config_.remesh.merge_distance > 0) initial_h_ = P.h;
+  if (initial_h_.empty() &&
+      (config_.remesh.merge_distance > 0 || config_.remesh.tool_overlap_depth > 0))
+    initial_h_ = P.h;
   times_.remesh += seconds_since(t0);
   const auto t1 = Clock::now();
   interpolate_to_gauss_points(triangles_, P.state, gauss_old_);
@@ -281,10 +283,11 @@ void Simulation::remesh() {
   interface_current_ = false;
 }
 
-void Simulation::drop_triangles_covering_tools(std::size_t b, const std::vector<Vec2>& pts,
+void Simulation::drop_triangles_covering_tools(std::size_t b, const std::vector<int32_t>& ids,
+                                               const std::vector<Vec2>& pts,
                                                BodyMesh& mesh) const {
   const double depth = config_.remesh.tool_overlap_depth;
-  if (!(depth > 0) || mesh.triangles.empty()) return;
+  if (!(depth > 0) || mesh.triangles.empty() || initial_h_.empty()) return;
   const Particles& P = model_.particles;
   std::vector<WallSegment> walls;
   for (const Tool& t : model_.tools) {
@@ -296,8 +299,13 @@ void Simulation::drop_triangles_covering_tools(std::size_t b, const std::vector<
     for (const auto& e : t.edges) walls.push_back({P.x[e[0]], P.x[e[1]]});
   }
   if (walls.empty()) return;
+  // The depth is measured against the particles' spacing in the first mesh: where particles
+  // crowd (a tool corner under a punch), their current h shrinks by orders of magnitude, and
+  // the penalty's penetration would already count as a tool inside the body.
+  std::vector<double> h0(ids.size());
+  for (std::size_t k = 0; k < ids.size(); ++k) h0[k] = initial_h_[ids[k]];
   const std::vector<uint8_t> covers =
-      triangles_covering_walls(pts, mesh.triangles, mesh.nodal_h, walls, depth);
+      triangles_covering_walls(pts, mesh.triangles, h0, walls, depth);
   std::size_t kept = 0;
   for (std::size_t e = 0; e < mesh.triangles.size(); ++e)
     if (!covers[e]) mesh.triangles[kept++] = mesh.triangles[e];

@@ -108,9 +108,10 @@ class Simulation {
   std::vector<StateVec> gauss_new_;   // trial state at t_{n+1}
   bool mesh_current_ = false;         // mesh built on the current particle positions
   bool mesh_ever_built_ = false;
-  // remeshing.merge_distance: each particle's h in the first mesh (the reference distance),
-  // the particle it follows (-1: none), and the mass each particle moves with (its own plus
-  // its followers'). Empty while the option is off or nothing has merged.
+  // Each particle's h in the first mesh (the reference length of remeshing.merge_distance and
+  // remeshing.tool_overlap_depth; empty when both are off). remeshing.merge_distance: the
+  // particle each one follows (-1: none), and the mass each particle moves with (its own plus
+  // its followers'); empty while nothing has merged.
   std::vector<double> initial_h_;
   std::vector<int32_t> merged_into_;
   std::vector<double> moving_mass_;
@@ -157,10 +158,10 @@ class Simulation {
   // Flags of the elements of F-bar bodies (any: at least one).
   std::vector<uint8_t> fbar_elements(bool& any) const;
   bool has_self_contact(std::size_t body) const;
-  // Removes from a new body mesh the triangles that cover a rigid tool the body is paired
-  // with (geometry/wall_overlap.hpp) and refreshes its boundary.
-  void drop_triangles_covering_tools(std::size_t b, const std::vector<Vec2>& pts,
-                                     BodyMesh& mesh) const;
+  // Removes from a new body mesh (particles ids, positions pts) the triangles that cover a rigid
+  // tool the body is paired with (geometry/wall_overlap.hpp) and refreshes its boundary.
+  void drop_triangles_covering_tools(std::size_t b, const std::vector<int32_t>& ids,
+                                     const std::vector<Vec2>& pts, BodyMesh& mesh) const;
   bool would_weld_self_contact(const Body& body, const std::vector<Vec2>& pts,
                                const BodyMesh& mesh) const;
   std::vector<std::string> warnings_, warning_keys_;
