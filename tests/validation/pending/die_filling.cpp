@@ -3,7 +3,7 @@
 //
 // Issue 5 text: "mass exact; die full at the end, remainder in the shoe; fill ratio monotone in
 // time." The case is examples/die_filling/die_filling_coarse_phi30.json (friction angle 30 deg,
-// crowded particles merged; the file with the printed b1 = 2.2 keeps a steep heap and ends 0.72
+// crowded particles merged; the file with the printed b1 = 2.2 keeps a steep heap and ends 0.76
 // full), run exactly as a user runs it (run_simulation writing history.csv), so the test checks
 // the example and the metrics together.
 //
