@@ -480,14 +480,15 @@ TEST(WallOverlap, TriangleAcrossAConvexToolCornerIsFlagged) {
   const std::vector<Vec2> pts = {{-1, 0.01}, {0.01, -1}, {1, 1}, {-2, 0.01}, {-1.5, 1}};
   const std::vector<double> h(pts.size(), 1.0);
   const std::vector<Triangle> tris = {{0, 1, 2}, {3, 0, 4}, {0, 2, 4}};
-  const std::vector<WallSegment> walls = {{{-3, 0}, {0, 0}}, {{0, 0}, {0, -3}}};
-  const auto flags = triangles_covering_walls(pts, tris, h, walls, 0.05);
+  const std::vector<Vec2> wall_x = {{-3, 0}, {0, 0}, {0, -3}};
+  const std::vector<std::array<int32_t, 2>> walls = {{0, 1}, {1, 2}};
+  const auto flags = triangles_covering_walls(pts, tris, h, wall_x, walls, 0.05);
   ASSERT_EQ(flags.size(), 3u);
   EXPECT_EQ(flags[0], 1);  // across the corner
   EXPECT_EQ(flags[1], 0);  // resting on the top face
   EXPECT_EQ(flags[2], 0);  // above the corner, away from the tool
   // No point is deeper than the triangle's inradius (0.51): a threshold of 0.8 keeps it.
-  EXPECT_EQ(triangles_covering_walls(pts, tris, h, walls, 0.8)[0], 0);
+  EXPECT_EQ(triangles_covering_walls(pts, tris, h, wall_x, walls, 0.8)[0], 0);
 }
 
 }  // namespace pfem

@@ -7,24 +7,23 @@
 #pragma once
 #include "pfem/common/types.hpp"
 
+#include <array>
+#include <cstdint>
 #include <vector>
 
 namespace pfem {
 
-// A straight wall piece a -> b (a rigid tool's boundary edge).
-struct WallSegment {
-  Vec2 a = Vec2::Zero(), b = Vec2::Zero();
-};
-
-// For each triangle (indices into points, counter-clockwise), 1 when some wall segment reaches
-// into it farther than depth_ratio * h_tri from all three of its edges, where h_tri is the mean
-// nodal h of its vertices. A wall that runs along or just across an edge does not count:
-// particles in contact, the penalty's penetration, or a rounded corner of radius r bulging by
-// c^2 / (8 r) across a chord c between two particles on it.
+// For each triangle (indices into points, counter-clockwise), 1 when some wall segment (an edge
+// (i, j) of wall_x: a rigid tool's boundary) reaches into it farther than depth_ratio * h_tri
+// from all three of its edges, where h_tri is the mean of nodal_h over its vertices. A wall that
+// runs along or just across an edge does not count: particles in contact, the penalty's
+// penetration, or a rounded corner of radius r bulging by c^2 / (8 r) across a chord c between
+// two particles on it.
 std::vector<uint8_t> triangles_covering_walls(const std::vector<Vec2>& points,
                                               const std::vector<Triangle>& triangles,
                                               const std::vector<double>& nodal_h,
-                                              const std::vector<WallSegment>& walls,
+                                              const std::vector<Vec2>& wall_x,
+                                              const std::vector<std::array<int32_t, 2>>& walls,
                                               double depth_ratio);
 
 // Deepest reach of segment a-b into triangle (p0, p1, p2) (counter-clockwise): the largest,

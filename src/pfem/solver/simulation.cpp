@@ -289,14 +289,13 @@ void Simulation::drop_triangles_covering_tools(std::size_t b, const std::vector<
   const double depth = config_.remesh.tool_overlap_depth;
   if (!(depth > 0) || mesh.triangles.empty() || initial_h_.empty()) return;
   const Particles& P = model_.particles;
-  std::vector<WallSegment> walls;
+  std::vector<std::array<int32_t, 2>> walls;  // boundary edges of the paired tools
   for (const Tool& t : model_.tools) {
     bool paired = false;
     for (const ContactPairConfig& c : model_.contacts)
       paired |= (c.a_index == int(b) && c.b_index == t.entity) ||
                 (c.b_index == int(b) && c.a_index == t.entity);
-    if (!paired) continue;
-    for (const auto& e : t.edges) walls.push_back({P.x[e[0]], P.x[e[1]]});
+    if (paired) walls.insert(walls.end(), t.edges.begin(), t.edges.end());
   }
   if (walls.empty()) return;
   // The depth is measured against the particles' spacing in the first mesh: where particles
@@ -305,7 +304,7 @@ void Simulation::drop_triangles_covering_tools(std::size_t b, const std::vector<
   std::vector<double> h0(ids.size());
   for (std::size_t k = 0; k < ids.size(); ++k) h0[k] = initial_h_[ids[k]];
   const std::vector<uint8_t> covers =
-      triangles_covering_walls(pts, mesh.triangles, h0, walls, depth);
+      triangles_covering_walls(pts, mesh.triangles, h0, P.x, walls, depth);
   std::size_t kept = 0;
   for (std::size_t e = 0; e < mesh.triangles.size(); ++e)
     if (!covers[e]) mesh.triangles[kept++] = mesh.triangles[e];
