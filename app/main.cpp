@@ -273,6 +273,9 @@ int main(int argc, char** argv) {
                  r.completed ? "completed" : "FAILED", r.increments, r.cutbacks,
                  r.newton_iterations, r.final_time, r.wall_time,
                  r.initial_mass > 0 ? (r.final_mass - r.initial_mass) / r.initial_mass : 0.0);
+    if (r.stalled_increments > 0)
+      fmt::print("{} increments accepted stalled (newton.accept_residual), largest residual {:.3e}\n",
+                 r.stalled_increments, r.largest_stalled_residual);
     if (!r.completed) {
       fmt::print(stderr, "error: {}\n(last good state written to {})\n", r.message, out_dir);
       return kExitNumerical;

@@ -339,6 +339,11 @@ def with_newton(case, **options):
     return case
 
 
+def with_remeshing(case, **options):
+    case.setdefault("remeshing", {}).update(options)
+    return case
+
+
 def make_deformable_case(title, h, dt, vtu_every=10):
     """The rigid case with the die, core rod with cover and both punches as linear elastic
     particle bodies (Cuadro 4.8), driven by displacement tables on their far faces (Cuadro 4.6
@@ -470,9 +475,13 @@ def main():
         t0 += dur
     cases = {
         # full: ~4500 particles, Cuadro 4.9's 100 / 350 / 250 increments per stage
-        "industrial_part.json": make_case(
+        # keep_element_state: the remeshing leaves the stresses of unchanged triangles alone
+        # (without it a step cut back towards dt = 0 starts 9 % out of balance); accept_residual:
+        # steps whose Newton stalls just above the tolerance, at the hub top under the cover and
+        # where the powder unloads, go on (README, Status)
+        "industrial_part.json": with_remeshing(with_newton(make_case(
             "industrial part, rigid tools (SPEC 7.3): ~4500 particles", FULL_H, STAGES_RIGID,
-            stage_dt, vtu_every=10),
+            stage_dt, vtu_every=10), accept_residual=1e-3), keep_element_state=True),
         "industrial_part_coarse.json": make_case(
             "industrial part, rigid tools, coarse (SPEC 7.3)", COARSE_H, STAGES_RIGID,
             end / COARSE_INC, vtu_every=10),

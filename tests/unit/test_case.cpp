@@ -206,6 +206,7 @@ TEST(CaseParser, ResolvedJsonHasDefaultsAndParsesToTheSameCase) {
   EXPECT_EQ(r["remeshing"]["every"].get<int>(), 1);
   EXPECT_DOUBLE_EQ(r["remeshing"]["merge_distance"].get<double>(), 0.0);  // off
   EXPECT_DOUBLE_EQ(r["remeshing"]["tool_overlap_depth"].get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(r["newton"]["accept_residual"].get<double>(), 0.0);  // off
   EXPECT_EQ(r["time"]["scheme"], "quasi_static");
   EXPECT_DOUBLE_EQ(r["time"]["newmark"]["beta"].get<double>(), 0.25);
   EXPECT_EQ(r["newton"]["max_iterations"].get<int>(), 25);
@@ -563,6 +564,15 @@ TEST(CaseParser, RejectsBadInputWithThePathInTheMessage) {
       {"tool overlap depth too large",
        [](json& j) { j["remeshing"] = {{"tool_overlap_depth", 5}}; },
        "remeshing.tool_overlap_depth: 5 would keep triangles that a tool passes through"},
+      {"negative accept residual",
+       [](json& j) { j["newton"] = {{"accept_residual", -1e-4}}; },
+       "newton.accept_residual: must be >= 0, got -0.0001"},
+      {"accept residual below the tolerance",
+       [](json& j) { j["newton"] = {{"accept_residual", 1e-9}}; },
+       "newton.accept_residual: must be 0 (off) or >= residual_tolerance (1e-08), got 1e-09"},
+      {"accept residual of one",
+       [](json& j) { j["newton"] = {{"accept_residual", 1}}; },
+       "newton.accept_residual: must be < 1 (a relative residual), got 1"},
       {"no materials", [](json& j) { j["materials"] = json::object(); },
        "materials: define at least one material"},
       {"unknown material type", [](json& j) { j["materials"]["steel"]["type"] = "drucker_prager"; },

@@ -652,3 +652,53 @@ TEST(InterfaceMesh, WallNodeBeyondTheEndOfASlantedEdgeIsNotPenetrating) {
   }
   EXPECT_GE(st.rejected_outside, 1u);  // the slanted edge's element of W was considered
 }
+
+// The same extension next to a wall, but with the end particle pressed into the wall, as traced
+// in the full industrial part at t = 0.569 s (hub top under the die cover, coordinates relative
+// to the particle A on the cover face, spacings of that mesh). The body's top edge A-B lies
+// 1e-5 inside the wall (material of the wall above y = 0), and from A the body's side falls
+// away at 2 degrees (the particle C next to A has left the cover). The wall node W 0.03 beyond
+// A projects just past A on the edge C-A (xi ~ 1.05) and lies 1.1e-3 behind that edge's line,
+// but only 1e-5 inside the body. Its element on C-A must push with the 1e-5 (in the run the
+// line gap made the force on A a hundred times the pressure on the face, and the increment
+// failed at every step size).
+TEST(InterfaceMesh, WallNodeBeyondAPressedEndKeepsItsTrueDepth) {
+  TwoBlocks tb;
+  ContactBoundary body;
+  body.entity = 0;
+  const double d = 1e-5;  // how far the body's top edge is inside the wall
+  const std::vector<Vec2> loop = {{0.587, -0.0215}, {0, d}, {-0.583, d}, {-1.2, d},
+                                  {-1.2, -1.2},     {0.6, -1.2}};
+  for (std::size_t k = 0; k < loop.size(); ++k) {
+    tb.x.push_back(loop[k]), tb.h.push_back(0.58), tb.entity.push_back(0);
+    body.edges.push_back({int32_t(k), int32_t((k + 1) % loop.size())});
+  }
+  tb.boundaries.push_back(body);
+  // Wall along y = 0, material above (left of the polyline walked towards +x), nodes h/3 apart.
+  add_polyline(tb, {{-1.8, 0}, {1.2, 0}}, 0.1933, 1);
+  tb.x.push_back({-0.03, 0}), tb.h.push_back(0.1933), tb.entity.push_back(1);  // W, unlinked
+  const int32_t w = static_cast<int32_t>(tb.x.size()) - 1;
+  // Put W into the wall's outline: split the wall segment that contains x = -0.03.
+  ContactBoundary& wall = tb.boundaries.back();
+  for (std::size_t k = 0; k < wall.edges.size(); ++k) {
+    const auto e = wall.edges[k];
+    if (tb.x[e[0]].x() < -0.03 && tb.x[e[1]].x() > -0.03) {
+      wall.edges[k] = {e[0], w};
+      wall.edges.insert(wall.edges.begin() + k + 1, {w, e[1]});
+      break;
+    }
+  }
+  tb.pairs = {pair_of_entities(0, 1, 0.25)};
+  InterfaceStats st;
+  const auto els = tb.build(&st);
+  const int32_t a = 1, c = 0;
+  bool on_slanted_edge = false;
+  for (const auto& el : els) {
+    if (el.p != w) continue;
+    EXPECT_GE(el.gap0, -d * 1.01) << "base " << el.q1 << "-" << el.q2 << " xi " << el.xi;
+    on_slanted_edge = on_slanted_edge || (el.q1 == c && el.q2 == a);
+  }
+  // The element on C-A is made (W is inside), with the capped gap.
+  EXPECT_TRUE(on_slanted_edge);
+  EXPECT_GE(st.capped_extended, 1u);
+}

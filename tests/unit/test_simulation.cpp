@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 using namespace pfem;
@@ -25,6 +26,17 @@ json block_case(const std::string& analysis, const std::string& scheme) {
                 "geometry": {"rectangle": [1.0, 0.0, 5.0, 3.0], "spacing": 0.5, "fill": "jittered"}}],
     "output": {"progress": false}
   })");
+}
+
+// The block on a fixed bottom, its top edge moved down by uy (quasi-static, regular particles).
+json pushed_block(double uy) {
+  json j = block_case("plane_strain", "quasi_static");
+  j["bodies"][0]["geometry"]["fill"] = "regular";
+  j["boundary_conditions"] = json::array(
+      {{{"select", {{"segment", {1, 0, 5, 0}}}}, {"type", "fixed"}},
+       {{"select", {{"segment", {1, 3, 5, 3}}}}, {"type", "displacement"},
+        {"components", {"y"}}, {"value", {uy}}}});
+  return j;
 }
 
 // The InputError message of building the case's Simulation; "<accepted>" when none is thrown.
@@ -301,13 +313,8 @@ TEST(Simulation, KeptElementStatesAvoidTheRemeshingJump) {
 // A step that inverts an element says which one and how it compares with the particle spacing:
 // a crushed (tiny) element and a normal one hit by a large correction call for different fixes.
 TEST(Simulation, InvertedElementIsLocatedInTheMessage) {
-  json j = block_case("plane_strain", "quasi_static");
-  j["bodies"][0]["geometry"]["fill"] = "regular";
   // The top edge is pushed through the bottom one in a single step.
-  j["boundary_conditions"] = json::parse(R"([
-    {"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"},
-    {"select": {"segment": [1, 3, 5, 3]}, "type": "displacement", "components": ["y"],
-     "value": [-4.0]}])");
+  json j = pushed_block(-4.0);
   const CaseConfig cfg = parse_case(j);
   Simulation sim(cfg, build_model(cfg));
   const StepReport r = sim.advance(0.001);
@@ -323,12 +330,7 @@ TEST(Simulation, InvertedElementIsLocatedInTheMessage) {
 // increment / h of that step, measured without a limit, must be rejected by a limit 1 % below it
 // and accepted by one 1 % above it.
 TEST(Simulation, IncrementAboveTheSpacingLimitIsRejected) {
-  json j = block_case("plane_strain", "quasi_static");
-  j["bodies"][0]["geometry"]["fill"] = "regular";
-  j["boundary_conditions"] = json::parse(R"([
-    {"select": {"segment": [1, 0, 5, 0]}, "type": "fixed"},
-    {"select": {"segment": [1, 3, 5, 3]}, "type": "displacement", "components": ["y"],
-     "value": [-0.3]}])");
+  json j = pushed_block(-0.3);
   double largest = 0;
   {
     const CaseConfig cfg = parse_case(j);
@@ -355,6 +357,68 @@ TEST(Simulation, IncrementAboveTheSpacingLimitIsRejected) {
       EXPECT_TRUE(r.converged) << r.message;
     }
   }
+}
+
+// newton.accept_residual. The elastic block's top is pushed down 0.3 mm (10 % strain) in one
+// quasi-static step with only two Newton iterations, which leave the residual above the 1e-8
+// tolerance (geometric nonlinearity). Without the option the step fails. With it, the step is
+// accepted exactly when the best iterate's residual is within the limit: the limit 1 % above
+// that residual accepts (flagged as stalled, the residual reported is the best one), 1 % below
+// rejects and leaves the particles where they were. Through the run driver, summary.json counts
+// the stalled increments and their largest residual.
+TEST(Simulation, StalledNewtonIsAcceptedOnlyWithinAcceptResidual) {
+  json j = pushed_block(-0.3);
+  j["newton"] = {{"max_iterations", 2}};
+  std::vector<std::unique_ptr<Simulation>> sims;
+  auto step = [&](double accept, std::vector<Vec2>* x0 = nullptr, Simulation** keep = nullptr) {
+    j["newton"]["accept_residual"] = accept;
+    const CaseConfig cfg = parse_case(j);
+    sims.push_back(std::make_unique<Simulation>(cfg, build_model(cfg)));
+    Simulation& sim = *sims.back();
+    if (x0) *x0 = sim.model().particles.x;
+    const StepReport r = sim.advance(0.001);
+    if (keep) *keep = &sim;
+    return r;
+  };
+  const StepReport off = step(0.0);
+  ASSERT_FALSE(off.converged) << "two iterations must not reach 1e-8 here";
+  EXPECT_FALSE(off.stalled);
+  const StepReport loose = step(0.5);
+  ASSERT_TRUE(loose.converged) << loose.message;
+  EXPECT_TRUE(loose.stalled);
+  const double best = loose.residual;
+  ASSERT_GT(best, 1e-8);
+  const StepReport above = step(1.01 * best);
+  EXPECT_TRUE(above.converged) << above.message;
+  EXPECT_TRUE(above.stalled);
+  EXPECT_DOUBLE_EQ(above.residual, best);
+  std::vector<Vec2> x0;
+  Simulation* sim = nullptr;
+  const StepReport below = step(0.99 * best, &x0, &sim);
+  EXPECT_FALSE(below.converged);
+  EXPECT_FALSE(below.stalled);
+  EXPECT_NE(below.message.find("above accept_residual"), std::string::npos) << below.message;
+  EXPECT_EQ(sim->model().particles.x, x0);
+  EXPECT_EQ(sim->time(), 0.0);
+
+  // The driver: one step of the run stalls and is counted.
+  const auto dir = std::filesystem::temp_directory_path() / "pfem_test_accept_residual";
+  std::filesystem::remove_all(dir);
+  j["newton"]["accept_residual"] = 0.5;
+  j["time"]["end_time"] = 0.001;
+  j["output"]["vtu"] = false;
+  RunOptions opt;
+  opt.out_dir = dir.string();
+  opt.progress = false;
+  const RunResult rr = run_simulation(parse_case(j), opt);
+  ASSERT_TRUE(rr.completed) << rr.message;
+  EXPECT_EQ(rr.stalled_increments, 1u);
+  EXPECT_DOUBLE_EQ(rr.largest_stalled_residual, best);
+  std::ifstream in(dir / "summary.json");
+  const json summary = json::parse(in);
+  EXPECT_EQ(summary["stalled_increments"].get<int>(), 1);
+  EXPECT_DOUBLE_EQ(summary["largest_stalled_residual"].get<double>(), best);
+  std::filesystem::remove_all(dir);
 }
 
 // remeshing.merge_distance. In a nearly stress-free block (E = 1e-6 MPa) one interior particle is

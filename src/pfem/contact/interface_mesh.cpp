@@ -5,6 +5,7 @@
 #include "pfem/geometry/segment_grid.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <unordered_map>
 
@@ -225,6 +226,12 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     // resisted at t_n. Such a "penetration" is checked against the partner's outline; if the
     // apex is outside, the element is not made: the partner's segment that the apex faces
     // serves it (here or in the node-to-segment pass).
+    // An apex that is inside has its true depth (the distance to the partner's outline,
+    // which the probe finds within the distance to the base's end): the line gap can be far
+    // deeper (a wall node level with a particle pressed 1e-5 into the wall lies 1e-3 behind the
+    // line of a slanted edge that ends at that particle, traced in the full industrial part),
+    // and the penalty would push with that. The element keeps the true depth.
+    double gap_limit = -std::numeric_limits<double>::infinity();
     if ((el.xi < 0 || el.xi > 1) && gap0 < 0 && E[p] != E[q1]) {
       const Vec2& end = el.xi < 0 ? X[q1] : X[q2];
       const Probe pr = probe(X[p], E[q1], 1.001 * (X[p] - end).norm() + 1e-12);
@@ -232,9 +239,11 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
         ++st.rejected_outside;
         return false;
       }
+      if (pr.edge >= 0) gap_limit = pr.side - pairs[pair].reference_gap;
     }
     if (!made.emplace(edge_key(p, q1), 1).second) return true;  // already there
-    el.gap0 = gap0;
+    if (gap0 < gap_limit) ++st.capped_extended;
+    el.gap0 = std::max(gap0, gap_limit);
     // Axisymmetric: revolve at the mean radius of q1, q2 and the projection of p. For an apex
     // above a base end (xi = 0 or 1) this is r_p +- h_c/3, which makes the element force
     // pi h_c sigma (r_p +- h_c/3) the consistent integral of N_p 2 pi r over that half of the

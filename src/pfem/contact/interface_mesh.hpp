@@ -40,6 +40,9 @@ struct InterfaceStats {
   std::size_t rejected_pair = 0;     // the two entities are not a declared pair
   // apex behind the extended base line (xi outside [0, 1]) but outside the partner's outline
   std::size_t rejected_outside = 0;
+  // apex behind the extended base line and inside the partner, but less deep than that line
+  // says: the element's gap is the true depth
+  std::size_t capped_extended = 0;
   // Node-to-segment elements (second pass), counted per (node, pair):
   std::size_t penetrated = 0;        // nodes inside a partner that no closed gap element holds
   std::size_t approaching = 0;       // nodes within one h of a partner that no gap element serves

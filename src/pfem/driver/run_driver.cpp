@@ -292,6 +292,8 @@ class RunWriter {
     j["cutback_reasons"] = nlohmann::json::object();
     for (const auto& [reason, count] : r.cutback_reasons) j["cutback_reasons"][reason] = count;
     j["newton_iterations"] = r.newton_iterations;
+    j["stalled_increments"] = r.stalled_increments;
+    j["largest_stalled_residual"] = r.largest_stalled_residual;
     j["final_time"] = sim.time();
     j["end_time"] = config_.time.end_time;
     j["initial_mass"] = r.initial_mass;
@@ -421,6 +423,16 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
     consecutive_cuts = 0;
     last = r;
     result.newton_iterations += r.iterations;
+    if (r.stalled) {
+      if (result.stalled_increments++ == 0)
+        std::fprintf(stderr,
+                     "%swarning: increment %zu (t = %.6g s): Newton stalled at a relative residual "
+                     "of %.3e, accepted (newton.accept_residual %.3g); summary.json counts such "
+                     "increments (stalled_increments)\n",
+                     isatty(2) ? "\n" : "", sim.increment(), sim.time(), r.residual,
+                     config.newton.accept_residual);
+      result.largest_stalled_residual = std::max(result.largest_stalled_residual, r.residual);
+    }
     // Grow the step back towards the nominal one after a run of successes.
     if (dt < dt_nominal && ++successes_since_cut >= 3) {
       dt = std::min(dt_nominal, 2 * dt);

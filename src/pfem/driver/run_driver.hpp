@@ -20,6 +20,9 @@ struct RunResult {
   bool completed = false;
   std::string message;
   std::size_t increments = 0, cutbacks = 0, newton_iterations = 0;
+  // Increments accepted by newton.accept_residual, and the largest residual among them.
+  std::size_t stalled_increments = 0;
+  double largest_stalled_residual = 0;
   // Why increments were rejected: the failure message with its numbers replaced by "#"
   // (e.g. "Newton did not converge in # iterations") -> count. summary.json "cutback_reasons".
   std::map<std::string, std::size_t> cutback_reasons;

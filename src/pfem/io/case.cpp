@@ -293,6 +293,13 @@ void parse_newton(Node n, NewtonConfig& s) {
   s.contact_freeze_after =
       static_cast<int>(n.integer_or("contact_freeze_after", 0, 0, 100000));
   s.max_increment_over_h = n.number_or("max_increment_over_h", 0.0, ge(0));
+  s.accept_residual = n.number_or("accept_residual", 0.0, ge(0));
+  if (s.accept_residual > 0 && s.accept_residual < s.residual_tolerance)
+    fail(n.at("accept_residual"), "must be 0 (off) or >= residual_tolerance (" +
+                                      num(s.residual_tolerance) + "), got " +
+                                      num(s.accept_residual));
+  if (s.accept_residual >= 1)
+    fail(n.at("accept_residual"), "must be < 1 (a relative residual), got " + num(s.accept_residual));
   s.trace = n.flag_or("trace", false);
   n.finish();
 }

@@ -173,6 +173,11 @@ struct NewtonConfig {
   // Reject a converged increment that moves a particle by more than this many of its spacings
   // h (0: no limit); the step is then cut back like a failed one.
   double max_increment_over_h = 0;
+  // Accept an increment whose Newton loop used up max_iterations if its best iterate has a
+  // relative residual of at most this (0: never). For kinks at the solution (a material point
+  // or contact flipping state at every iteration) that keep the residual just above the
+  // tolerance at any step size.
+  double accept_residual = 0;
   // Print one line per Newton iteration to stderr (residual, correction, contact state).
   bool trace = false;
 };

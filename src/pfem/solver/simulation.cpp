@@ -725,6 +725,13 @@ StepReport Simulation::advance(double dt) {
   // can overshoot far from the converged state.
   constexpr int kMaxBacktracks = 6;
   double accepted_res = std::numeric_limits<double>::infinity();
+  // newton.accept_residual: the best iterate so far (lowest relative residual that passes the
+  // penetration and frozen-contact tests), and whether the loop is re-evaluating it.
+  const double accept_residual = config_.newton.accept_residual;
+  double best_rel = std::numeric_limits<double>::infinity();
+  std::vector<Vec2> best_du;
+  bool final_eval = false;
+  int extra_iterations = 0;
   int backtracks = 0;
   double step_fraction = 1;
   std::vector<Vec2> last_correction(n, Vec2::Zero());
@@ -744,7 +751,7 @@ StepReport Simulation::advance(double dt) {
     ++backtracks;
     ++report.line_search_cuts;
   };
-  for (int it = 1; it <= config_.newton.max_iterations + 1; ++it) {
+  for (int it = 1; it <= config_.newton.max_iterations + 1 + extra_iterations; ++it) {
     t_asm = Clock::now();
     const bool linearised = linearise_first && it == 1;
     const bool freeze_contacts = config_.newton.contact_freeze_after > 0 &&
@@ -1027,6 +1034,30 @@ StepReport Simulation::advance(double dt) {
       report.converged = true;
       break;
     }
+    // Stalled Newton (newton.accept_residual): after max_iterations the best iterate is
+    // evaluated once more and accepted if its residual is within accept_residual. The residual
+    // is that of total equilibrium, so what is left is corrected in the next increment.
+    if (final_eval) {
+      // The penetration test held when this iterate was recorded; measured now it would compare
+      // it with the last (worse) iterate.
+      report.converged = rel_res <= accept_residual && frozen_ok;
+      report.stalled = report.converged;
+      if (!report.converged)
+        report.message = fmt::format("Newton did not converge in {} iterations (residual {:.3e}, "
+                                     "above accept_residual {:.3e})",
+                                     config_.newton.max_iterations, rel_res, accept_residual);
+      break;
+    }
+    if (accept_residual > 0 && !linearised && rel_res < best_rel && pen_ok && frozen_ok) {
+      best_rel = rel_res;
+      best_du = du;
+    }
+    if (accept_residual > 0 && it > config_.newton.max_iterations && best_rel <= accept_residual) {
+      du = best_du;
+      final_eval = true;
+      extra_iterations = 1;
+      continue;
+    }
     if (can_backtrack && res > accepted_res) {
       backtrack();
       continue;
@@ -1041,6 +1072,9 @@ StepReport Simulation::advance(double dt) {
         report.message += fmt::format(
             "; the frozen contact states add {:.3e} to it, above the accepted {:.3e}",
             frozen_rel, std::sqrt(config_.newton.residual_tolerance));
+      if (accept_residual > 0)
+        report.message += fmt::format("; best iterate {:.3e}, above accept_residual {:.3e}",
+                                      best_rel, accept_residual);
       return report;
     }
     const auto t_solve = Clock::now();

@@ -23,6 +23,7 @@ struct StepReport {
   bool converged = false;
   int iterations = 0;
   int line_search_cuts = 0;   // Newton corrections halved by the backtracking line search
+  bool stalled = false;       // accepted by newton.accept_residual, not by the tolerances
   double residual = 0;        // final relative residual norm
   double displacement = 0;    // final relative correction norm
   bool remeshed = false;
