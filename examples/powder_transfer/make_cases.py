@@ -59,6 +59,10 @@ def case(coarse, wp=10.0, full_die=False):
         c["newton"]["max_increment_over_h"] = 0.5
     # Elements the remeshing leaves unchanged keep their state (no smoothing jump; README).
     c["remeshing"] = {"keep_element_state": True}
+    if not coarse:
+        # Particles crowd under the punches at the symmetry wall; two nearly coincident ones
+        # made the inverted elements that stopped Wp = 3 and 5 at full resolution (README).
+        c["remeshing"]["merge_distance"] = 0.2
     c["materials"] = {"sand": {"type": "powder_flow", "E": 0.1, "nu": 0.3, "density": 1.58,
                                "reference_density": 2.65, "b1": round(B1_PLANE, 4), "b2": 1e-05,
                                "s1_coefficient": 0.0075, "s1_exponent": 5.2, "s2": 1.0,
