@@ -349,6 +349,10 @@ def make_deformable_case(title, h, dt, vtu_every=10):
     particle bodies (Cuadro 4.8), driven by displacement tables on their far faces (Cuadro 4.6
     travels). Same powder, friction, contact options, time table and report layout."""
     case = make_case(title, h, STAGES_DEFORMABLE, dt, deformable=True, vtu_every=vtu_every)
+    # As the full rigid file: unchanged elements keep their state through the remeshing, and
+    # Newton steps that stall below 1e-3 go on (README, Deformable tools: with both the coarse
+    # case runs to the end; without them it stopped at t = 0.156 s)
+    with_remeshing(with_newton(case, accept_residual=1e-3), keep_element_state=True)
     c, hw, ch = 0.02 * h, h / 3, FILLET * h
     # the part's convex corners in a tool's re-entrant corner (README): radius FILLET times the
     # tool spacing there; at the boss the wall (H_p) must also hold the raised-edge fillet ch
