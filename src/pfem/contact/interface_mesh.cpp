@@ -5,8 +5,8 @@
 #include "pfem/geometry/segment_grid.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 
 namespace pfem {
@@ -226,6 +226,7 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     // resisted at t_n. Such a "penetration" is checked against the partner's outline; if the
     // apex is outside, the element is not made: the partner's segment that the apex faces
     // serves it (here or in the node-to-segment pass).
+    //
     // An apex that is inside has its true depth (the distance to the partner's outline,
     // which the probe finds within the distance to the base's end): the line gap can be far
     // deeper (a wall node level with a particle pressed 1e-5 into the wall lies 1e-3 behind the
