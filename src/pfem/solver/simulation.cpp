@@ -730,8 +730,7 @@ StepReport Simulation::advance(double dt) {
   const double accept_residual = config_.newton.accept_residual;
   double best_rel = std::numeric_limits<double>::infinity();
   std::vector<Vec2> best_du;
-  bool final_eval = false;
-  int extra_iterations = 0;
+  bool final_eval = false;  // one more pass that only evaluates best_du
   int backtracks = 0;
   double step_fraction = 1;
   std::vector<Vec2> last_correction(n, Vec2::Zero());
@@ -751,7 +750,7 @@ StepReport Simulation::advance(double dt) {
     ++backtracks;
     ++report.line_search_cuts;
   };
-  for (int it = 1; it <= config_.newton.max_iterations + 1 + extra_iterations; ++it) {
+  for (int it = 1; it <= config_.newton.max_iterations + 1 + int(final_eval); ++it) {
     t_asm = Clock::now();
     const bool linearised = linearise_first && it == 1;
     const bool freeze_contacts = config_.newton.contact_freeze_after > 0 &&
@@ -1043,9 +1042,10 @@ StepReport Simulation::advance(double dt) {
       report.converged = rel_res <= accept_residual && frozen_ok;
       report.stalled = report.converged;
       if (!report.converged)
-        report.message = fmt::format("Newton did not converge in {} iterations (residual {:.3e}, "
-                                     "above accept_residual {:.3e})",
-                                     config_.newton.max_iterations, rel_res, accept_residual);
+        report.message = fmt::format(
+            "Newton did not converge in {} iterations (best iterate {:.3e}, re-evaluated {:.3e}; "
+            "the frozen contact states add {:.3e})",
+            config_.newton.max_iterations, best_rel, rel_res, frozen_rel);
       break;
     }
     if (accept_residual > 0 && !linearised && rel_res < best_rel && pen_ok && frozen_ok) {
@@ -1055,7 +1055,6 @@ StepReport Simulation::advance(double dt) {
     if (accept_residual > 0 && it > config_.newton.max_iterations && best_rel <= accept_residual) {
       du = best_du;
       final_eval = true;
-      extra_iterations = 1;
       continue;
     }
     if (can_backtrack && res > accepted_res) {
