@@ -616,8 +616,10 @@ TEST(ContactRun, HistoryCsvContactColumnsMatchContactStats) {
   std::vector<Row> rows;
   std::vector<Vec2> x_prev;  // positions at t_n of the increment being observed
   double worst_stat = 0, pen_pressed = 0, p_pressed = 0;
+  Simulation::MeshingCorrections corrections;  // the totals at the last increment
   const IncrementObserver observer = [&](const Simulation& sim, const StepReport&) {
     const Particles& P = sim.model().particles;
+    corrections = sim.meshing_corrections();
     if (x_prev.empty()) x_prev = P.x0;  // first increment starts from the initial positions
     const ContactStats& c = sim.contact_stats();
     rows.push_back({sim.increment(), c.elements, c.active, c.sliding, c.max_penetration,
@@ -713,6 +715,20 @@ TEST(ContactRun, HistoryCsvContactColumnsMatchContactStats) {
   note("history: max_penetration pressed [mm]", pen_pressed);
   note("history: estimate h_c p / K_N [mm]", pen_ref);
   EXPECT_NEAR(pen_pressed, pen_ref, 0.01 * pen_ref);
+  // summary.json meshing_corrections holds the simulation's run totals: one interface build per
+  // increment (the one at t = 0 serves the first increment; a cut-back reuses its increment's
+  // mesh). The punch presses 0.004 mm, far less than the 0.05 mm shrink, so no node needs a
+  // node-to-segment element, and the block's triangles never reach into the punch.
+  std::ifstream sf(dir / "summary.json");
+  const json summary = json::parse(sf);
+  ASSERT_TRUE(summary.contains("meshing_corrections")) << summary.dump();
+  const json& mc = summary["meshing_corrections"];
+  EXPECT_EQ(mc["interface_builds"].get<std::size_t>(), res.increments);
+  EXPECT_EQ(mc["interface_builds"].get<std::size_t>(), corrections.interface_builds);
+  EXPECT_EQ(mc["gap_elements_rejected_outside"].get<std::size_t>(), corrections.gap_rejected_outside);
+  EXPECT_EQ(mc["gap_elements_capped_extended"].get<std::size_t>(), corrections.gap_capped_extended);
+  EXPECT_EQ(mc["penetrated_nodes"].get<std::size_t>(), 0u);
+  EXPECT_EQ(mc["tool_covering_triangles_removed"].get<std::size_t>(), 0u);
   std::filesystem::remove_all(dir);
 }
 
@@ -903,6 +919,7 @@ TEST(ContactRun, BlockPushedIntoAFloorIsPushedBackToEquilibrium) {
     return w;
   };
   ASSERT_TRUE(sim.advance(0.1).converged);
+  EXPECT_EQ(sim.meshing_corrections().penetrated_nodes, 0u);
   std::vector<double> y_eq;
   for (int32_t i : bottom) y_eq.push_back(P.x[i].y());
   const double pen_eq = worst_penetration();
@@ -931,7 +948,12 @@ TEST(ContactRun, BlockPushedIntoAFloorIsPushedBackToEquilibrium) {
   const double pen_pushed = worst_penetration();
   EXPECT_EQ(sim.contact_stats().overlaps, 0u);  // held, not reported
   const double F_pushed = sim.tool_forces()[0].y();
+  // The run totals (summary.json meshing_corrections) count each held node once, per build.
+  EXPECT_EQ(sim.meshing_corrections().penetrated_nodes, 5u);
+  EXPECT_EQ(sim.meshing_corrections().interface_builds, 2u);
   ASSERT_TRUE(sim.advance(0.1).converged);
+  EXPECT_EQ(sim.meshing_corrections().penetrated_nodes, 5u);
+  EXPECT_EQ(sim.meshing_corrections().interface_builds, 3u);
   double back = 0;
   for (std::size_t k = 0; k < bottom.size(); ++k)
     back = std::max(back, std::abs(P.x[bottom[k]].y() - y_eq[k]));

@@ -287,6 +287,12 @@ class RunWriter {
     j["triangles"] = sim.triangles().size();
     j["free_particles"] = sim.free_particle_count();
     j["merged_particles"] = sim.merged_particle_count();
+    const Simulation::MeshingCorrections& mc = sim.meshing_corrections();
+    j["meshing_corrections"] = {{"tool_covering_triangles_removed", mc.tool_covering_triangles},
+                                {"interface_builds", mc.interface_builds},
+                                {"gap_elements_rejected_outside", mc.gap_rejected_outside},
+                                {"gap_elements_capped_extended", mc.gap_capped_extended},
+                                {"penetrated_nodes", mc.penetrated_nodes}};
     j["increments"] = r.increments;
     j["cutbacks"] = r.cutbacks;
     j["cutback_reasons"] = nlohmann::json::object();

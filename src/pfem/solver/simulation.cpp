@@ -285,7 +285,7 @@ void Simulation::remesh() {
 
 void Simulation::drop_triangles_covering_tools(std::size_t b, const std::vector<int32_t>& ids,
                                                const std::vector<Vec2>& pts,
-                                               BodyMesh& mesh) const {
+                                               BodyMesh& mesh) {
   const double depth = config_.remesh.tool_overlap_depth;
   if (!(depth > 0) || mesh.triangles.empty() || initial_h_.empty()) return;
   const Particles& P = model_.particles;
@@ -309,6 +309,7 @@ void Simulation::drop_triangles_covering_tools(std::size_t b, const std::vector<
   for (std::size_t e = 0; e < mesh.triangles.size(); ++e)
     if (!covers[e]) mesh.triangles[kept++] = mesh.triangles[e];
   if (kept == mesh.triangles.size()) return;
+  corrections_.tool_covering_triangles += mesh.triangles.size() - kept;
   mesh.triangles.resize(kept);
   extract_boundary(pts, mesh);
 }
@@ -465,6 +466,10 @@ void Simulation::build_interfaces() {
   }
   InterfaceStats stats;
   interface_ = build_contact_interface(in, &stats);
+  ++corrections_.interface_builds;
+  corrections_.gap_rejected_outside += stats.rejected_outside;
+  corrections_.gap_capped_extended += stats.capped_extended;
+  corrections_.penetrated_nodes += stats.penetrated;
   interface_overlaps_ = stats.overlaps;
   // At t = 0 every crossing is an input error, also one that node-to-segment elements hold.
   if (increment_ == 0)

@@ -81,6 +81,17 @@ class Simulation {
   std::size_t free_particle_count() const;
   // Particles that follow another one (remeshing.merge_distance).
   std::size_t merged_particle_count() const { return merged_count_; }
+  // Run totals of the meshing and contact-search corrections (summary.json
+  // "meshing_corrections"): what the mesher and the interface builder decided against the raw
+  // geometry. Interface counts are summed over every interface build (one per increment).
+  struct MeshingCorrections {
+    std::size_t tool_covering_triangles = 0;  // removed by remeshing.tool_overlap_depth
+    std::size_t interface_builds = 0;
+    std::size_t gap_rejected_outside = 0;     // InterfaceStats::rejected_outside
+    std::size_t gap_capped_extended = 0;      // InterfaceStats::capped_extended
+    std::size_t penetrated_nodes = 0;         // InterfaceStats::penetrated (node-to-segment)
+  };
+  const MeshingCorrections& meshing_corrections() const { return corrections_; }
   // The mass each particle moves with: its own plus that of the particles merged into it.
   const std::vector<double>& moving_masses() const {
     return moving_mass_.empty() ? model_.particles.mass : moving_mass_;
@@ -118,6 +129,7 @@ class Simulation {
   std::vector<double> moving_mass_;
   std::vector<uint8_t> merge_held_;  // particles with a boundary condition (never merged)
   std::size_t merged_count_ = 0;
+  MeshingCorrections corrections_;
   int32_t merge_root(int32_t i) const {
     while (merged_into_[i] >= 0) i = merged_into_[i];
     return i;
@@ -162,7 +174,7 @@ class Simulation {
   // Removes from a new body mesh (particles ids, positions pts) the triangles that cover a rigid
   // tool the body is paired with (geometry/wall_overlap.hpp) and refreshes its boundary.
   void drop_triangles_covering_tools(std::size_t b, const std::vector<int32_t>& ids,
-                                     const std::vector<Vec2>& pts, BodyMesh& mesh) const;
+                                     const std::vector<Vec2>& pts, BodyMesh& mesh);
   bool would_weld_self_contact(const Body& body, const std::vector<Vec2>& pts,
                                const BodyMesh& mesh) const;
   std::vector<std::string> warnings_, warning_keys_;
