@@ -494,6 +494,14 @@ def main():
         "industrial_part_medium.json": with_newton(make_case(
             "industrial part, rigid tools, medium mesh h = 1.4 mm (SPEC 7.3)", 1.4, STAGES_RIGID,
             end / COARSE_INC, vtu_every=10), max_iterations=60),
+        # finer meshes of the mesh study (README, Results): the settings with which each one
+        # runs to the end (the others stop, README lists where)
+        "industrial_part_h1.2.json": with_remeshing(with_newton(make_case(
+            "industrial part, rigid tools, mesh h = 1.2 mm (SPEC 7.3)", 1.2, STAGES_RIGID,
+            end / COARSE_INC, vtu_every=50), accept_residual=1e-3), keep_element_state=True),
+        "industrial_part_h0.8.json": with_newton(make_case(
+            "industrial part, rigid tools, mesh h = 0.8 mm (SPEC 7.3)", 0.8, STAGES_RIGID,
+            end / COARSE_INC, vtu_every=50), accept_residual=1e-3, max_iterations=60),
         "industrial_part_deformable.json": make_deformable_case(
             "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, stage_dt),
         "industrial_part_deformable_coarse.json": make_deformable_case(
