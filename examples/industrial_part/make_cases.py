@@ -344,7 +344,7 @@ def with_remeshing(case, **options):
     return case
 
 
-def make_deformable_case(title, h, dt, vtu_every=10):
+def make_deformable_case(title, h, dt, vtu_every=10, max_iterations=None):
     """The rigid case with the die, core rod with cover and both punches as linear elastic
     particle bodies (Cuadro 4.8), driven by displacement tables on their far faces (Cuadro 4.6
     travels). Same powder, friction, contact options, time table and report layout."""
@@ -353,6 +353,8 @@ def make_deformable_case(title, h, dt, vtu_every=10):
     # Newton steps that stall below 1e-3 go on (README, Deformable tools: with both the coarse
     # case runs to the end; without them it stopped at t = 0.156 s)
     with_remeshing(with_newton(case, accept_residual=1e-3), keep_element_state=True)
+    if max_iterations:
+        with_newton(case, max_iterations=max_iterations)
     c, hw, ch = 0.02 * h, h / 3, FILLET * h
     # the part's convex corners in a tool's re-entrant corner (README): radius FILLET times the
     # tool spacing there; at the boss the wall (H_p) must also hold the raised-edge fillet ch
@@ -482,10 +484,12 @@ def main():
         # keep_element_state: the remeshing leaves the stresses of unchanged triangles alone
         # (without it a step cut back towards dt = 0 starts 9 % out of balance); accept_residual:
         # steps whose Newton stalls just above the tolerance, at the hub top under the cover and
-        # where the powder unloads, go on (README, Status)
+        # where the powder unloads, go on; 60 iterations take it past the start of stage 2
+        # (README, Status)
         "industrial_part.json": with_remeshing(with_newton(make_case(
             "industrial part, rigid tools (SPEC 7.3): ~4500 particles", FULL_H, STAGES_RIGID,
-            stage_dt, vtu_every=10), accept_residual=1e-3), keep_element_state=True),
+            stage_dt, vtu_every=10), accept_residual=1e-3, max_iterations=60),
+            keep_element_state=True),
         "industrial_part_coarse.json": make_case(
             "industrial part, rigid tools, coarse (SPEC 7.3)", COARSE_H, STAGES_RIGID,
             end / COARSE_INC, vtu_every=10),
@@ -502,8 +506,11 @@ def main():
         "industrial_part_h0.8.json": with_newton(make_case(
             "industrial part, rigid tools, mesh h = 0.8 mm (SPEC 7.3)", 0.8, STAGES_RIGID,
             end / COARSE_INC, vtu_every=50), accept_residual=1e-3, max_iterations=60),
+        # 60 Newton iterations take the full file through stage 1 (to 0.024 s with 25); the
+        # coarse file keeps 25, with 60 it stops at 0.49 s
         "industrial_part_deformable.json": make_deformable_case(
-            "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, stage_dt),
+            "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, stage_dt,
+            max_iterations=60),
         "industrial_part_deformable_coarse.json": make_deformable_case(
             "industrial part, deformable tools, coarse (SPEC 7.3, Cuadro 4.6/4.8)", COARSE_H,
             end / COARSE_INC),
