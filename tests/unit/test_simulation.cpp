@@ -97,6 +97,36 @@ TEST(Simulation, UnconstrainedQuasiStaticBodyFailsCleanly) {
   EXPECT_NE(r.message.find("singular"), std::string::npos) << r.message;
 }
 
+// A singular tangent names the equation without stiffness. The pushed block is supported; a
+// second body 3 mm to its right has a material a billion times softer and no support, and a
+// small traction on top, so its equations carry almost nothing. The failure message points at a particle of that body, gives
+// its diagonal against the median (below 1e-6: the two materials differ by 1e9) and says that it
+// is held by triangles only (no interface elements: there are no contact pairs).
+TEST(Simulation, SingularTangentNamesTheWeakestEquation) {
+  json j = pushed_block(-0.01);
+  j["materials"]["soft"] = {{"type", "linear_elastic"}, {"E", 1e-7}, {"nu", 0.3}, {"density", 2.0}};
+  j["bodies"].push_back({{"name", "loose"}, {"material", "soft"},
+                         {"geometry", {{"rectangle", {8.0, 0.0, 9.0, 1.0}}, {"spacing", 0.5},
+                                       {"fill", "regular"}}}});
+  j["loads"] = json::parse(
+      R"([{"type": "traction", "select": {"segment": [8, 1, 9, 1]}, "value": [0, 1e-3]}])");
+  j["time"]["max_cutbacks"] = 0;
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  const StepReport r = sim.advance(0.001);
+  ASSERT_FALSE(r.converged);
+  EXPECT_NE(r.message.find("singular"), std::string::npos) << r.message;
+  const auto at = r.message.find("weakest equation: particle ");
+  ASSERT_NE(at, std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("of body 'loose' at (", at), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("0 interface element(s)", at), std::string::npos) << r.message;
+  const auto x = r.message.find(" x the median", at);
+  ASSERT_NE(x, std::string::npos) << r.message;
+  const auto eq = r.message.rfind("= ", x);
+  const double ratio = std::stod(r.message.substr(eq + 2, x - eq - 2));
+  EXPECT_LT(ratio, 1e-6) << r.message;
+}
+
 // An edge load whose selection contains no boundary edge would apply nothing: an input error
 // naming the load; the same load on the top edge is accepted.
 TEST(Simulation, EdgeLoadOnNoBoundaryEdgeIsAnInputError) {

@@ -507,6 +507,57 @@ void Simulation::build_interfaces() {
   times_.contact += seconds_since(t0);
 }
 
+std::string Simulation::describe_weakest_equation(const SparseMatrix& K,
+                                                  const std::vector<int32_t>& diagonal,
+                                                  const std::vector<int32_t>& eq) const {
+  // A singular tangent is an equation without stiffness: a particle held by no triangle and no
+  // closed contact, or a patch of elements that carry nothing (powder at zero stress). The free
+  // equation with the smallest diagonal, relative to the median, says where to look.
+  const Particles& P = model_.particles;
+  std::vector<double> d;
+  d.reserve(diagonal.size());
+  for (int32_t q : diagonal)
+    if (q >= 0) d.push_back(std::abs(K.valuePtr()[q]));
+  if (d.empty()) return "";
+  std::vector<double> sorted = d;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  std::size_t weakest_i = P.size();
+  int weakest_c = 0;
+  double weakest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < P.size(); ++i)
+    for (int c = 0; c < 2; ++c) {
+      const int32_t q = eq[2 * i + c];
+      if (q < 0 || diagonal[q] < 0) continue;
+      const double v = std::abs(K.valuePtr()[diagonal[q]]);
+      if (v < weakest) {
+        weakest = v;
+        weakest_i = i;
+        weakest_c = c;
+      }
+    }
+  if (weakest_i >= P.size()) return "";
+  std::size_t in_triangles = 0, in_interface = 0;
+  for (const Triangle& t : triangles_)
+    for (int a = 0; a < 3; ++a) in_triangles += t[a] == int32_t(weakest_i);
+  for (const InterfaceElement& el : interface_)
+    in_interface += el.p == int32_t(weakest_i) || el.q1 == int32_t(weakest_i) ||
+                    el.q2 == int32_t(weakest_i);
+  const int32_t entity = P.body[weakest_i];
+  const std::size_t nb = model_.bodies.size();
+  const std::string owner =
+      entity >= 0 && std::size_t(entity) < nb
+          ? fmt::format("body '{}'", model_.bodies[entity].name)
+          : (entity >= 0 && std::size_t(entity) - nb < model_.tools.size()
+                 ? fmt::format("tool '{}'", model_.tools[std::size_t(entity) - nb].name)
+                 : std::string("no body"));
+  return fmt::format(
+      "; weakest equation: particle {} of {} at ({:.4g}, {:.4g}), {} component, diagonal {:.3g} "
+      "= {:.3g} x the median; it is in {} triangle(s) and {} interface element(s)",
+      weakest_i, owner, P.x[weakest_i][0], P.x[weakest_i][1], weakest_c == 0 ? "x" : "y",
+      weakest, median > 0 ? weakest / median : 0.0, in_triangles, in_interface);
+}
+
 StepReport Simulation::advance(double dt) {
   StepReport report;
   Particles& P = model_.particles;
@@ -1086,7 +1137,7 @@ StepReport Simulation::advance(double dt) {
     times_.solve += seconds_since(t_solve);
     report.backend = solver.last_backend();
     if (!ok) {
-      report.message = solver.message();
+      report.message = solver.message() + describe_weakest_equation(K, diagonal, dofs.eq);
       return report;
     }
     double dnorm = 0;

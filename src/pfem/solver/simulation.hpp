@@ -175,6 +175,10 @@ class Simulation {
   // tool the body is paired with (geometry/wall_overlap.hpp) and refreshes its boundary.
   void drop_triangles_covering_tools(std::size_t b, const std::vector<int32_t>& ids,
                                      const std::vector<Vec2>& pts, BodyMesh& mesh);
+  // For a failed factorisation: the free equation with the smallest stiffness (particle, body,
+  // position, component, its diagonal against the median, and what holds it).
+  std::string describe_weakest_equation(const SparseMatrix& K, const std::vector<int32_t>& diagonal,
+                                        const std::vector<int32_t>& eq) const;
   bool would_weld_self_contact(const Body& body, const std::vector<Vec2>& pts,
                                const BodyMesh& mesh) const;
   std::vector<std::string> warnings_, warning_keys_;
