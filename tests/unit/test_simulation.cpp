@@ -6,6 +6,7 @@
 #include "pfem/solver/simulation.hpp"
 
 #include <gtest/gtest.h>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -286,6 +287,12 @@ TEST(Simulation, PowderDenserThanFullDensityIsWarnedAbout) {
   const std::string& w = sim.warnings()[0];
   EXPECT_NE(w.find("body 'b' (powder_cap)"), std::string::npos) << w;
   EXPECT_NE(w.find("relative density exceeds 1"), std::string::npos) << w;
+  // It says where the densest Gauss point is: an element inside the pressed block.
+  const auto at = w.find(" at (", w.find("(element "));
+  ASSERT_NE(at, std::string::npos) << w;
+  double x = 0, y = 0;
+  ASSERT_EQ(std::sscanf(w.c_str() + at, " at (%lf, %lf)", &x, &y), 2) << w;
+  EXPECT_TRUE(x > 1 && x < 5 && y > 0 && y < 3) << w;
   // The same compression of an elastic body is no warning: its reference density is its own.
   json e = j;
   e["materials"]["m"] = json::parse(R"({"type": "linear_elastic", "E": 20000, "nu": 0.3,

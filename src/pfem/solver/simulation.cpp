@@ -1202,6 +1202,7 @@ StepReport Simulation::advance(double dt) {
   {
     std::vector<std::size_t> count(model_.bodies.size(), 0);
     std::vector<double> worst(model_.bodies.size(), 0.0);
+    std::vector<std::size_t> worst_e(model_.bodies.size(), 0);
     for (std::size_t e = 0; e < ne; ++e) {
       const int32_t b = triangle_body_[e];
       const Material& mat = *model_.materials[model_.bodies[b].material];
@@ -1210,17 +1211,25 @@ StepReport Simulation::advance(double dt) {
       const double rho_ref = mat.reference_density;
       if (!(rho_ref > 0)) continue;
       const double eta = gauss_new_[e][kDensityOffset] / rho_ref;
-      if (eta > 1 + 1e-9) ++count[b], worst[b] = std::max(worst[b], eta);
+      if (eta > 1 + 1e-9) {
+        ++count[b];
+        if (eta > worst[b]) worst[b] = eta, worst_e[b] = e;
+      }
     }
     for (std::size_t b = 0; b < model_.bodies.size(); ++b)
-      if (count[b] > 0)
+      if (count[b] > 0) {
+        // Where: a relative density far above 1 is usually a crushed triangle, not powder.
+        const Triangle& t = triangles_[worst_e[b]];
+        const Vec2 c = (P.x[t[0]] + P.x[t[1]] + P.x[t[2]]) / 3;
         warn_once("full-density:" + model_.bodies[b].name,
                   fmt::format("body '{}' ({}): the relative density exceeds 1 (denser than "
-                              "reference_density) at {} Gauss point(s), up to {:.4f}; "
-                              "the density-hardening law is used beyond full density there",
+                              "reference_density) at {} Gauss point(s), up to {:.4f} (element "
+                              "{} at ({:.4g}, {:.4g})); the density-hardening law is used "
+                              "beyond full density there",
                               model_.bodies[b].name,
                               model_.materials[model_.bodies[b].material]->type(), count[b],
-                              worst[b]));
+                              worst[b], worst_e[b], c[0], c[1]));
+      }
   }
   // Converged: reactions, transfer, then move the particles.
   for (std::size_t k = 0; k < model_.dirichlet.size(); ++k) {
