@@ -982,6 +982,51 @@ TEST(ContactRun, BlockPushedIntoAFloorIsPushedBackToEquilibrium) {
   EXPECT_LT(back, 0.02 * p * h / KN);
 }
 
+// A particle merged into its partner (remeshing.merge_distance) has no equations of its own, so
+// it takes no part in contact. A block, held at two top particles, hangs 0.001 mm above a rigid
+// floor (an open gap, well within h/2). One bottom particle is moved 0.05 mm (0.1 h) from its
+// neighbour, and the next remeshing merges the two. Lying by the floor, the follower would
+// otherwise get a node-to-segment element as an interior particle within h/2 of a wall (it did
+// before the fix: element (follower, floor, floor)). Open, that element has no stiffness, and in
+// a quasi-static run it is the follower's only one: in the full industrial part with merging
+// such a particle on the cover face made the tangent singular and stopped the run.
+TEST(ContactRun, MergedParticleOnAWallGetsNoContactElement) {
+  const json j = json::parse(R"({
+    "time": {"scheme": "quasi_static", "dt": 0.1, "end_time": 1.0},
+    "remeshing": {"every": 1, "merge_distance": 0.3},
+    "materials": {"m": {"type": "linear_elastic", "E": 1000.0, "nu": 0.3, "density": 1.0}},
+    "bodies": [{"name": "block", "material": "m",
+                "geometry": {"rectangle": [0, 0, 2, 1], "spacing": 0.5, "fill": "regular"}}],
+    "boundary_conditions": [{"select": {"nearest": [0.5, 1]}, "type": "fixed"},
+                            {"select": {"nearest": [1.5, 1]}, "type": "fixed"}],
+    "tools": [{"name": "floor", "closed": false, "outline": [[3, -0.001], [-1, -0.001]],
+               "spacing": 0.5}],
+    "contact": {"pairs": [{"bodies": ["block", "floor"], "normal_penalty": 1e4}]},
+    "output": {"progress": false, "vtu": false}})");
+  const CaseConfig cfg = parse_case(j);
+  Simulation sim(cfg, build_model(cfg));
+  Particles& P = sim.model().particles;
+  ASSERT_TRUE(sim.advance(0.1).converged);
+  // The bottom particles at x = 1.0 and 1.5: move the second next to the first.
+  int32_t a = -1, b = -1;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    if (sim.model().is_tool_node(int32_t(i)) || std::abs(P.x0[i].y()) > 1e-9) continue;
+    if (std::abs(P.x0[i].x() - 1.0) < 1e-9) a = int32_t(i);
+    if (std::abs(P.x0[i].x() - 1.5) < 1e-9) b = int32_t(i);
+  }
+  ASSERT_TRUE(a >= 0 && b >= 0);
+  P.x[b].x() = P.x[a].x() + 0.05;
+  sim.request_remesh();
+  const StepReport r = sim.advance(0.1);
+  ASSERT_EQ(sim.merged_particle_count(), 1u);
+  const int32_t follower = std::max(a, b);
+  for (const InterfaceElement& el : sim.interface_elements())
+    EXPECT_TRUE(el.p != follower && el.q1 != follower && el.q2 != follower)
+        << "interface element (" << el.p << ", " << el.q1 << ", " << el.q2 << ")";
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_LT((P.x[follower] - P.x[std::min(a, b)]).norm(), 1e-12);  // it sits on its partner
+}
+
 // =============================================================================================
 // 8. A free particle dropped onto a rigid floor (g = 9810 mm/s^2, drop 1 mm, impact speed
 // sqrt(2 g H) = 140 mm/s, 0.14 mm per increment; Bossak and Newmark): it lands and stays on the

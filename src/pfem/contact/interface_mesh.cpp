@@ -371,6 +371,7 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     const int32_t p = int32_t(ip);
     const int32_t ent = E[p];
     if (ent < 0 || ent >= n_entities || !involved[ent]) continue;
+    if (in.skip && (*in.skip)[ip]) continue;
     const bool boundary = local.count(p) > 0;
     const bool free = !boundary && in.free && (*in.free)[p];
     if (!free && !(H[p] > 0)) continue;

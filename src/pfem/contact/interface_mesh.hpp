@@ -75,6 +75,9 @@ struct InterfaceInput {
   // runs: a free particle has no stiffness of its own, so in a quasi-static run the penalty would
   // be its only equation (singular while the gap is open or tangentially).
   bool free_particle_contact = false;
+  // Particles that take no part in contact (non-zero entries; null: none): those merged into a
+  // partner (remeshing.merge_distance), which have no equations of their own.
+  const std::vector<uint8_t>* skip = nullptr;
 };
 
 std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,

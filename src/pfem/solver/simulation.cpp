@@ -436,6 +436,15 @@ void Simulation::build_interfaces() {
   // Free particles get contact elements too, in dynamic runs only (contact/interface_mesh.hpp).
   in.free = &model_.particles.is_free;
   in.free_particle_contact = TimeScheme::from(config_.time).dynamic;
+  // A merged particle sits on its partner and moves with it: no equations, so no contact. As an
+  // interior particle next to a wall it would get a node-to-segment element, and in a
+  // quasi-static run that element would be its only stiffness (a singular tangent).
+  std::vector<uint8_t> merged;
+  if (!merged_into_.empty()) {
+    merged.assign(model_.particles.size(), 0);
+    for (std::size_t i = 0; i < merged.size(); ++i) merged[i] = is_merged(i);
+    in.skip = &merged;
+  }
   for (std::size_t b = 0; b < model_.bodies.size(); ++b)
     in.boundaries.push_back({int32_t(b), model_.bodies[b].boundary_edges});
   for (const Tool& t : model_.tools) {
