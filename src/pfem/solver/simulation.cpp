@@ -528,9 +528,8 @@ std::string Simulation::describe_weakest_equation(const SparseMatrix& K,
   for (int32_t q : diagonal)
     if (q >= 0) d.push_back(std::abs(K.valuePtr()[q]));
   if (d.empty()) return "";
-  std::vector<double> sorted = d;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double median = sorted[sorted.size() / 2];
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  const double median = d[d.size() / 2];
   std::size_t weakest_i = P.size();
   int weakest_c = 0;
   double weakest = std::numeric_limits<double>::infinity();
