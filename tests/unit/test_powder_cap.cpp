@@ -56,7 +56,7 @@ struct Model {
   powder::PowderParameters prm;
   explicit Model(const json& j)
       : cfg(parse_material_config(j, "material")), mat(make_material(cfg)),
-        prm(powder::parse_powder_parameters(cfg, false, {"integration"})) {}
+        prm(powder::parse_powder_parameters(cfg, false, {"integration", "relaxation_time"})) {}
   StateVec state(const Voigt& stress) const {
     StateVec s = StateVec::Zero();
     s.segment<4>(kStressOffset) = stress;
@@ -302,6 +302,96 @@ TEST(PowderCap, ParameterValidation) {
   expect_input_error(j, "material.integration");
   j["integration"] = "implicit";
   EXPECT_NO_THROW(Model{j});
+  // The Duvaut-Lions relaxation time: a number >= 0, not with IMPL-EX.
+  j = cuadro_47();
+  j["relaxation_time"] = -1e-3;
+  expect_input_error(j, "material.relaxation_time");
+  j["relaxation_time"] = "short";
+  expect_input_error(j, "material.relaxation_time");
+  j["relaxation_time"] = 1e-3;
+  j["integration"] = "implex";
+  expect_input_error(j, "cannot be combined");
+  j["integration"] = "implicit";
+  EXPECT_NO_THROW(Model{j});
+}
+
+// Duvaut-Lions regularisation (relaxation_time tau): in every zone the step's stress is
+// w S_trial + (1 - w) S_inv and ln eta_p moves by (1 - w) of the inviscid flow, w = tau/(tau+dt),
+// with S_inv, eta_p_inv from the rate-independent model on the same step; the tangent is exact
+// (central differences, 1e-6 as above). tau = 0 is the rate-independent model bit for bit.
+TEST(PowderCap, ViscousRegularisationIsTheWeightedMeanOfTrialAndReturn) {
+  for (const json& base : {cuadro_47(), generic_set()}) {
+    json jv = base;
+    jv["relaxation_time"] = 0.5;  // with dt = 1: w = 1/3
+    json j0 = base;
+    j0["relaxation_time"] = 0.0;
+    const Model inviscid(base), viscous(jv), zero(j0);
+    const double w = 0.5 / 1.5;
+    const Mat4 C = powder::isotropic_tangent(inviscid.prm.bulk_modulus(), inviscid.prm.shear_modulus());
+    for (const Case& c : cases_for(inviscid)) {
+      SCOPED_TRACE(c.name);
+      const StateVec sn = inviscid.state(c.stress_n);
+      const MaterialPointOutput a = inviscid.update(sn, c.E), v = viscous.update(sn, c.E),
+                                z = zero.update(sn, c.E);
+      EXPECT_EQ(z.S, a.S);
+      EXPECT_EQ(z.tangent, a.tangent);
+      EXPECT_EQ(z.state, a.state);
+      EXPECT_EQ(v.state[kZone], c.zone);
+      const Voigt trial = c.stress_n + C * c.E;
+      const Voigt expect = w * trial + (1 - w) * a.S;
+      EXPECT_LE((v.S - expect).cwiseAbs().maxCoeff(), 1e-13 * trial.cwiseAbs().maxCoeff());
+      const double ln_inv = std::log(a.state[kEtaP] / sn[kEtaP]);
+      EXPECT_NEAR(std::log(v.state[kEtaP] / sn[kEtaP]), (1 - w) * ln_inv, 1e-13 + 1e-12 * std::abs(ln_inv));
+      EXPECT_DOUBLE_EQ(v.state[kEtaBar], std::max(sn[kEtaBar], v.state[kEtaP]));
+      EXPECT_NEAR(v.state[kS1], viscous.prm.s1(v.state[kEtaBar]), 1e-12 * v.state[kS1]);
+      if (c.zone != kElastic) {
+        // Overstress: the viscous stress lies outside the surface the inviscid one is on.
+        const double p = pq_p(v.S), q = pq_q(v.S);
+        if (c.zone == kDP || c.zone == kApex)
+          EXPECT_GT(powder::phi_dp(p, q, inviscid.prm), 0);
+        if (c.zone == kCap)
+          EXPECT_GT(std::sqrt(q * q + 0.5 * inviscid.prm.s2 * inviscid.prm.s2 * p * p),
+                    inviscid.prm.s2 * inviscid.prm.s1(a.state[kEtaBar]));
+      }
+      EXPECT_LE(rel_tangent_error(viscous, sn, c.E, c.zone), 1e-6);
+    }
+  }
+}
+
+// The overstress relaxes with time tau: on the Drucker-Prager line (p below p_a, where the
+// return keeps p and sets q = b2 - b1 p), steps of dt at fixed strain (E = 0) shrink q - q_line
+// by w = tau/(tau + dt) each, exactly; the stress of the first step tends to the trial as
+// dt/tau -> 0 and to the inviscid return as dt/tau -> infinity.
+TEST(PowderCap, ViscousOverstressRelaxesWithTheRelaxationTime) {
+  json j = cuadro_47();
+  const double tau = 2e-3, dt = 1e-3, w = tau / (tau + dt);
+  j["relaxation_time"] = tau;
+  const Model m(j);
+  const Model inviscid(cuadro_47());
+  const Case dp = cases_for(m)[1];
+  ASSERT_STREQ(dp.name, "dp");
+  const StateVec s0 = m.state(dp.stress_n);
+  MaterialPointOutput o = m.update(s0, dp.E, dt);
+  ASSERT_EQ(o.state[kZone], kDP);
+  const double p = pq_p(o.S), qline = m.prm.b2 - m.prm.b1 * p;
+  const double C = powder::deviatoric_norm(
+      dp.stress_n + powder::isotropic_tangent(m.prm.bulk_modulus(), m.prm.shear_modulus()) * dp.E);
+  double over = pq_q(o.S) - qline;
+  EXPECT_NEAR(over, w * (C - qline), 1e-12 * C);
+  for (int k = 0; k < 8; ++k) {
+    StateVec s = o.state;
+    s.segment<4>(kStressOffset) = o.S;
+    o = m.update(s, Voigt::Zero(), dt);
+    EXPECT_NEAR(pq_p(o.S), p, 1e-12 * std::abs(p)) << "DP flow is deviatoric: p stays";
+    const double next = pq_q(o.S) - qline;
+    EXPECT_NEAR(next, w * over, 1e-11 * C) << "relaxation step " << k;
+    over = next;
+  }
+  // Limits of the first step.
+  const MaterialPointOutput fast = m.update(s0, dp.E, 1e-9 * tau);  // dt << tau: nearly elastic
+  EXPECT_NEAR(pq_q(fast.S), C, 1e-8 * C);
+  const MaterialPointOutput slow = m.update(s0, dp.E, 1e9 * tau);  // dt >> tau: rate independent
+  EXPECT_NEAR(pq_q(slow.S), pq_q(inviscid.update(s0, dp.E).S), 1e-8 * C);
 }
 
 // Random steps from random admissible states (both parameter sets): every return succeeds, the

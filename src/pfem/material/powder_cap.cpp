@@ -46,6 +46,17 @@
 //   which is symmetric positive definite: the material never stalls the global Newton loop. The
 //   implicit stress is stored as its difference from the explicit one (as in the flow model),
 //   so the error is O(dt) per step and does not accumulate.
+// - Viscous regularisation option ("relaxation_time" tau > 0; Duvaut & Lions 1972, in the
+//   discrete form of Simo & Hughes, Computational Inelasticity §2.7): the step's stress and
+//   plastic density are the weighted means S = w S_trial + (1 - w) S_inv and
+//   ln eta_p = w ln eta_p_n + (1 - w) ln eta_p_inv with w = tau / (tau + dt), where S_inv and
+//   eta_p_inv are the rate-independent return above; the tangent is w C + (1 - w) C_ep. The
+//   stress may then lie outside the surface by an overstress that relaxes with time tau, and the
+//   model tends to the rate-independent one as tau / dt -> 0. Why: where powder unloads to the
+//   vertex (loose powder carrying almost no stress) C_ep has almost no stiffness and the global
+//   Newton loop has nothing to stop its particles swinging from one correction to the next; the
+//   weight w of the elastic tangent keeps them in place, and a step cut back to dt << tau is
+//   nearly elastic, so cutting back always ends in a step Newton can solve.
 #include "pfem/material/powder_cap.hpp"
 
 #include "pfem/material/powder_surfaces.hpp"
@@ -93,7 +104,8 @@ struct Return2D {
 
 class PowderCap final : public Material {
  public:
-  PowderCap(const PowderParameters& prm, bool implex) : P_(prm), implex_(implex) {
+  PowderCap(const PowderParameters& prm, bool implex, double relaxation_time)
+      : P_(prm), implex_(implex), tau_(relaxation_time) {
     G_ = prm.shear_modulus();
     K_ = prm.bulk_modulus();
     C_ = powder::isotropic_tangent(K_, G_);
@@ -150,6 +162,7 @@ class PowderCap final : public Material {
 
   PowderParameters P_;
   bool implex_ = false;
+  double tau_ = 0;  // Duvaut-Lions relaxation time, s (0: rate independent)
   Mat4 C_;
   double G_ = 0, K_ = 0, h_ = 0, pa_ = 0;
 };
@@ -463,12 +476,25 @@ void PowderCap::update(const MaterialPointInput& in, MaterialPointOutput& out) c
     out.tangent = one * (r.dp_dpt * dpt + r.dp_dqt * dqt) + r.alpha * Cdev +
                   st * (r.da_dpt * dpt + r.da_dqt * dqt);
   }
-  slot(kEtaBar) = r.eta_bar;
-  slot(kEtaP) = r.eta_p;
-  slot(kDLambdaDP) = r.dl_dp;
-  slot(kDLambdaCap) = r.dl_cap;
+  double eta_p = r.eta_p, eta_bar = r.eta_bar, s1 = r.s1, dl_dp = r.dl_dp, dl_cap = r.dl_cap;
+  if (!implex_ && tau_ > 0 && r.zone != kElastic && in.dt > 0) {
+    // Duvaut-Lions (see the header): a fraction w of the trial stays, the internal variable
+    // (plastic volumetric strain, ln eta_p) moves by the fraction 1 - w of the inviscid flow.
+    const double w = tau_ / (tau_ + in.dt);
+    out.S = w * trial + (1 - w) * out.S;
+    out.tangent = w * C_ + (1 - w) * out.tangent;
+    eta_p = eta_p_n * std::exp((1 - w) * std::log(r.eta_p / eta_p_n));
+    eta_bar = std::max(eta_bar_n, eta_p);
+    s1 = s1_of(eta_bar);
+    dl_dp *= 1 - w;
+    dl_cap *= 1 - w;
+  }
+  slot(kEtaBar) = eta_bar;
+  slot(kEtaP) = eta_p;
+  slot(kDLambdaDP) = dl_dp;
+  slot(kDLambdaCap) = dl_cap;
   slot(kZone) = r.zone;
-  slot(kS1) = r.s1;
+  slot(kS1) = s1;
   slot(kIter) = r.iterations;
 }
 
@@ -479,7 +505,8 @@ std::unique_ptr<Material> make_powder_cap(const MaterialConfig& config) {
   // powder models. regularisation = false: gamma is optional (default 0.9) and used here for the
   // vertex potential; xi is accepted for compatibility with powder_flow and has no effect (the
   // corner is returned to exactly).
-  const PowderParameters prm = powder::parse_powder_parameters(config, false, {"integration"});
+  const PowderParameters prm =
+      powder::parse_powder_parameters(config, false, {"integration", "relaxation_time"});
   bool implex = false;
   if (config.extra.is_object() && config.extra.contains("integration")) {
     const auto& v = config.extra["integration"];
@@ -493,7 +520,23 @@ std::unique_ptr<Material> make_powder_cap(const MaterialConfig& config) {
       throw InputError(
           fmt::format("{}: unknown integration '{}' (allowed: implicit, implex)", at, mode));
   }
-  return std::make_unique<PowderCap>(prm, implex);
+  double tau = 0;
+  if (config.extra.is_object() && config.extra.contains("relaxation_time")) {
+    const auto& v = config.extra["relaxation_time"];
+    const std::string at = config.json_path + ".relaxation_time";
+    if (!v.is_number() || !(v.get<double>() >= 0) || !std::isfinite(v.get<double>()))
+      throw InputError(fmt::format(
+          "{}: expected a number >= 0 (Duvaut-Lions relaxation time, s; 0 = rate independent), "
+          "got {}",
+          at, v.dump()));
+    tau = v.get<double>();
+    if (tau > 0 && implex)
+      throw InputError(fmt::format(
+          "{}: the viscous regularisation works on the implicit return; it cannot be combined "
+          "with \"integration\": \"implex\"",
+          at));
+  }
+  return std::make_unique<PowderCap>(prm, implex, tau);
 }
 
 }  // namespace pfem
