@@ -72,9 +72,10 @@ double friction_ratio(double v) {
 }
 
 // The powder: powder_cap with the SPEC §6.2 parameters (names as docs/case-file.md).
-json powder_material(bool implex = false);
+json powder_material(bool implex = false, double relaxation_time = 0);
 
-json cylinder_case(bool wall_friction, bool implex = false, int increments = kIncrements) {
+json cylinder_case(bool wall_friction, bool implex = false, int increments = kIncrements,
+                   double relaxation_time = 0) {
   const double s = kSpacing;
   json pair_defaults = {{"normal_penalty", 1e5}, {"shrink_factor", 0.25}};
   json die_pair = {{"bodies", {"powder", "die"}}};
@@ -101,7 +102,7 @@ json cylinder_case(bool wall_friction, bool implex = false, int increments = kIn
       // The cap's corner/vertex tangents are soft and non-symmetric: without the line search the
       // full Newton step overshoots and inverts elements within the first increments.
       {"newton", {{"line_search", true}}},
-      {"materials", {{"powder", powder_material(implex)}}},
+      {"materials", {{"powder", powder_material(implex, relaxation_time)}}},
       {"bodies",
        {{{"name", "powder"},
          {"material", "powder"},
@@ -243,10 +244,10 @@ Stage sample(const Simulation& sim) {
 // friction such a sudden short step is hard for Newton (a step of dt/32 after full steps failed
 // at t = 30 s and took 14 iterations at t = 40 s; 3 iterations without friction).
 CompactionRun run_compaction(bool wall_friction, bool implex = false,
-                             int increments = kIncrements) {
+                             int increments = kIncrements, double relaxation_time = 0) {
   const auto t0 = std::chrono::steady_clock::now();
   const CaseConfig cfg =
-      validation::case_from_json(cylinder_case(wall_friction, implex, increments));
+      validation::case_from_json(cylinder_case(wall_friction, implex, increments, relaxation_time));
   Simulation sim(cfg, build_model(cfg));
   CompactionRun out;
   out.mass0 = sim.energies().mass;
@@ -390,6 +391,59 @@ TEST(Validation, CylinderCompactionImplex) {
   EXPECT_TRUE(table.check_abs("400 increments: max |F_upper implex / implicit - 1|", gap[2], 0.0, 0.01));
 }
 
+// The viscous (Duvaut-Lions) regularisation, "relaxation_time" tau (docs/theory.md §5), on the
+// frictionless cylinder. In uniaxial strain at a steady rate the discrete overstress o = S - S_inv
+// obeys o = w (o + M de - dS_inv) with w = tau / (tau + dt), i.e. o = tau (M eps_dot - dp/dt), with
+// M = K + 4G/3 the oedometric modulus, eps_dot = v / H the axial strain rate and p the axial
+// pressure. The overstress is carried elastically, so the plastic strain, and with it ln eta_bar,
+// lags the rate-independent run by o / M; on the cap the axial pressure scales with s1 ~ eta_bar^n
+// (n = 5.2), which lowers the viscous run's pressure by n p o / M. Expected gap in the final punch
+// pressure: tau (M eps_dot - dp_inv/dt) (1 - n p_inv / M), with p_inv and dp_inv/dt from the
+// rate-independent run. Asserted:
+//  - checks 1-3 as for the rate-independent run (homogeneous field, mass balance, force ratio);
+//  - the final punch force tends to the rate-independent one linearly in tau: halving tau
+//    twice (0.2 -> 0.1 -> 0.05 s, dt = 0.48 s) shrinks the gap by 1.7-2.3 each time;
+//  - the final gap is the expected one to 3 % (measured 0.8-1.3 %: the estimate drops terms of
+//    order w^2 and the lag of o behind a pressure rate that grows; w = 0.09-0.29 here).
+TEST(Validation, CylinderCompactionViscousRegularisation) {
+  validation::ResultTable table("results_viscous.csv");
+  const CompactionRun r = run_compaction(false);
+  ASSERT_TRUE(r.completed) << r.message;
+  const double area = M_PI * kR * kR;
+  const double E = 20000, nu = 0.3;
+  const double M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu));
+  const Stage& end = r.stages.back();
+  // dp_inv/dt at the end: second-order backward difference (the pressure rises ever faster,
+  // s1 ~ rho^5.2, so a first-order difference lags by ~5 %).
+  const Stage& b1 = r.stages[r.stages.size() - 2];
+  const Stage& b2 = r.stages[r.stages.size() - 3];
+  const double dp_dt = (3 * end.f_upper - 4 * b1.f_upper + b2.f_upper) / area / (end.t - b2.t);
+  const double eps_dot = (kTravel / kDuration) / (kH0 - end.travel);
+  double gap[3] = {0, 0, 0};
+  const double taus[3] = {0.2, 0.1, 0.05};
+  for (int k = 0; k < 3; ++k) {
+    const CompactionRun v = run_compaction(false, false, kIncrements, taus[k]);
+    ASSERT_TRUE(v.completed) << v.message;
+    const std::string tag = fmt::format("tau = {} s: ", taus[k]);
+    check_frictionless(table, v, tag);
+    gap[k] = (v.stages.back().f_upper - end.f_upper) / area;
+    const double p_inv = end.f_upper / area;
+    const double predicted = taus[k] * (M * eps_dot - dp_dt) * (1 - 5.2 * p_inv / M);
+    table.note(tag + "final punch pressure [MPa]", v.stages.back().f_upper / area);
+    table.note(tag + "cut-backs", double(v.cutbacks));
+    if (k == 2)
+      EXPECT_TRUE(table.check_rel(tag + "final pressure gap [MPa] vs the DL estimate", gap[k],
+                                  predicted, 0.03));
+    else
+      table.note(tag + "final pressure gap [MPa]; estimate " + fmt::format("{:.4g}", predicted), gap[k]);
+  }
+  table.note("rate independent: final punch pressure [MPa]", end.f_upper / area);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_GE(gap[k] / gap[k + 1], 1.7) << gap[k] << " " << gap[k + 1];
+    EXPECT_LE(gap[k] / gap[k + 1], 2.3) << gap[k] << " " << gap[k + 1];
+  }
+}
+
 // Check 5 (issue text: "with Norton-Hoff wall friction the ratio drops (report it)").
 // What the run shows: at first most of the lower wall sticks (|v| < v_r, 9 of 15 wall nodes
 // at t = 0.48 s) and the top compacts first. The sliding zone then spreads down the wall, and
@@ -501,7 +555,7 @@ TEST(Validation, CylinderCompactionWallFriction) {
 }
 
 namespace {
-json powder_material(bool implex) {
+json powder_material(bool implex, double relaxation_time) {
   json m = {{"type", "powder_cap"},
           {"density", kRho0},
           {"reference_density", 7.85},
@@ -515,6 +569,7 @@ json powder_material(bool implex) {
           {"gamma", 0.9},
           {"xi", 0.9}};
   if (implex) m["integration"] = "implex";
+  if (relaxation_time > 0) m["relaxation_time"] = relaxation_time;
   return m;
 }
 }  // namespace
