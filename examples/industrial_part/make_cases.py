@@ -33,8 +33,10 @@ TIMES = [(0.25, 100), (1.16, 350), (0.25, 250)]
 
 FACETS = 3   # facets per rounded tool corner (see FILLET)
 MU = 0.1     # powder-tool Coulomb friction (README, Model)
-V_REG = 1.0  # mm/s: regularisation of the friction's sign(v) (README, Model)
-PRESTRESS = -2.0   # MPa, initial hydrostatic stress of the fill (README, numerical confinement)
+# Initial hydrostatic stress of the fill, MPa. The monograph states only a uniform density, so
+# the fill starts stress-free. (Before the powder had a relaxation time, -2 MPa of numerical
+# confinement was needed to start at all: README, Status.)
+PRESTRESS = 0.0
 MAX_CUTBACKS = 14  # time.max_cutbacks: smallest step dt / 2^14
 
 # Initial coordinates (r, z): deep lower-punch level at z = 0.
@@ -173,13 +175,9 @@ def make_case(title, h, stages, dt, deformable=False, vtu_every=10, png=False, m
     hw = h / 3            # walls finer than the powder (validation.cylinder_compaction)
     ch = FILLET * h       # radius of the tool corners that point into the powder (README)
     a2, a3, ac = corner_arcs(Z_COVER, Z_RAISED, ch)
-    # Coulomb 0.1 (the cylinder_compaction wall-friction law, Norton-Hoff 0.2 -> 0.1 over 1 mm/s,
-    # at this process's sliding speeds of 8-48 mm/s), regularised: the Norton-Hoff law with a
-    # constant coefficient smooths sign(v) over V_REG. At 8 mm/s it gives 0.0992, at 48 mm/s
-    # 0.09998. With the plain Coulomb law the slip direction of nearly sticking wall nodes flips
-    # between Newton iterations and `pfem run` stops at t = 0.25 s (README, Status).
-    friction = {"law": "norton_hoff", "mu_static": MU, "mu_dynamic": MU, "exponent": 0.0,
-                "velocity_regularisation": V_REG}
+    # Coulomb 0.1: the cylinder_compaction wall-friction law (Norton-Hoff 0.2 -> 0.1 over
+    # 1 mm/s) at this process's sliding speeds of 8-48 mm/s (README, Model)
+    friction = {"law": "coulomb", "mu": MU}
     case = {
         "title": title,
         "analysis": {"type": "axisymmetric"},
@@ -189,7 +187,8 @@ def make_case(title, h, stages, dt, deformable=False, vtu_every=10, png=False, m
         "materials": {"sint_d10": {
             "type": "powder_cap", "density": RHO0, "reference_density": 7.85,
             "E": 20000.0, "nu": 0.3, "b1": 2.2, "b2": 1e-5, "s1_coefficient": 0.0075,
-            "s1_exponent": 5.2, "s2": 1.0, "gamma": 0.9, "xi": 0.9}},
+            "s1_exponent": 5.2, "s2": 1.0, "gamma": 0.9, "xi": 0.9,
+            "relaxation_time": RELAXATION_TIME}},
         "bodies": [{"name": "powder", "material": "sint_d10", "formulation": "standard",
                     "geometry": {"polygon": powder_outline(ch), "spacing": h,
                                  "fill": "regular"}}],
@@ -334,27 +333,12 @@ def graded(x0, y0, x1, y1, smin):
     return {"segment": [x0, y0, x1, y1], "min": smin, "growth": TOOL_GROWTH, "max": TOOL_MAX}
 
 
-def with_newton(case, **options):
-    case["newton"].update(options)
-    return case
-
-
-def with_remeshing(case, **options):
-    case.setdefault("remeshing", {}).update(options)
-    return case
-
-
-def make_deformable_case(title, h, dt, vtu_every=10, max_iterations=None):
+def make_deformable_case(title, h, dt, vtu_every=10):
     """The rigid case with the die, core rod with cover and both punches as linear elastic
     particle bodies (Cuadro 4.8), driven by displacement tables on their far faces (Cuadro 4.6
-    travels). Same powder, friction, contact options, time table and report layout."""
+    travels). Same powder, friction, contact options, Newton settings, time table and report
+    layout."""
     case = make_case(title, h, STAGES_DEFORMABLE, dt, deformable=True, vtu_every=vtu_every)
-    # As the full rigid file: unchanged elements keep their state through the remeshing, and
-    # Newton steps that stall below 1e-3 go on (README, Deformable tools: with both the coarse
-    # case runs to the end; without them it stopped at t = 0.156 s)
-    with_remeshing(with_newton(case, accept_residual=1e-3), keep_element_state=True)
-    if max_iterations:
-        with_newton(case, max_iterations=max_iterations)
     c, hw, ch = 0.02 * h, h / 3, FILLET * h
     # the part's convex corners in a tool's re-entrant corner (README): radius FILLET times the
     # tool spacing there; at the boss the wall (H_p) must also hold the raised-edge fillet ch
@@ -480,37 +464,28 @@ def main():
         stage_dt.append([round(t0, 10), dur / n])
         t0 += dur
     cases = {
-        # full: ~4500 particles, Cuadro 4.9's 100 / 350 / 250 increments per stage
-        # keep_element_state: the remeshing leaves the stresses of unchanged triangles alone
-        # (without it a step cut back towards dt = 0 starts 9 % out of balance); accept_residual:
-        # steps whose Newton stalls just above the tolerance, at the hub top under the cover and
-        # where the powder unloads, go on; 60 iterations take it past the start of stage 2
-        # (README, Status)
-        "industrial_part.json": with_remeshing(with_newton(make_case(
+        # full: ~4500 particles, Cuadro 4.9's 100 / 350 / 250 increments per stage. With the
+        # powder's relaxation time every mesh runs to the end with the default Newton settings
+        # (README, Status; before it, each needed its own accept_residual / max_iterations /
+        # keep_element_state, and the full file stopped at 0.366 s)
+        "industrial_part.json": make_case(
             "industrial part, rigid tools (SPEC 7.3): ~4500 particles", FULL_H, STAGES_RIGID,
-            stage_dt, vtu_every=10), accept_residual=1e-3, max_iterations=60),
-            keep_element_state=True),
+            stage_dt, vtu_every=10),
         "industrial_part_coarse.json": make_case(
             "industrial part, rigid tools, coarse (SPEC 7.3)", COARSE_H, STAGES_RIGID,
             end / COARSE_INC, vtu_every=10),
-        # mesh check of the coarse case: h = 1.4 mm (README, Results); it needs up to 60 Newton
-        # iterations in the last milliseconds of stage 3
-        "industrial_part_medium.json": with_newton(make_case(
+        # the mesh study (README, Results): h = 1.4, 1.2 and 0.8 mm, otherwise the coarse case
+        "industrial_part_medium.json": make_case(
             "industrial part, rigid tools, medium mesh h = 1.4 mm (SPEC 7.3)", 1.4, STAGES_RIGID,
-            end / COARSE_INC, vtu_every=10), max_iterations=60),
-        # finer meshes of the mesh study (README, Results): the settings with which each one
-        # runs to the end (the others stop, README lists where)
-        "industrial_part_h1.2.json": with_remeshing(with_newton(make_case(
+            end / COARSE_INC, vtu_every=10),
+        "industrial_part_h1.2.json": make_case(
             "industrial part, rigid tools, mesh h = 1.2 mm (SPEC 7.3)", 1.2, STAGES_RIGID,
-            end / COARSE_INC, vtu_every=50), accept_residual=1e-3), keep_element_state=True),
-        "industrial_part_h0.8.json": with_newton(make_case(
+            end / COARSE_INC, vtu_every=50),
+        "industrial_part_h0.8.json": make_case(
             "industrial part, rigid tools, mesh h = 0.8 mm (SPEC 7.3)", 0.8, STAGES_RIGID,
-            end / COARSE_INC, vtu_every=50), accept_residual=1e-3, max_iterations=60),
-        # 60 Newton iterations take the full file through stage 1 (to 0.024 s with 25); the
-        # coarse file keeps 25, with 60 it stops at 0.49 s
+            end / COARSE_INC, vtu_every=50),
         "industrial_part_deformable.json": make_deformable_case(
-            "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, stage_dt,
-            max_iterations=60),
+            "industrial part, deformable tools (SPEC 7.3, Cuadro 4.6/4.8)", FULL_H, stage_dt),
         "industrial_part_deformable_coarse.json": make_deformable_case(
             "industrial part, deformable tools, coarse (SPEC 7.3, Cuadro 4.6/4.8)", COARSE_H,
             end / COARSE_INC),
@@ -523,12 +498,19 @@ def main():
         print("wrote", name)
 
 
+# Duvaut-Lions relaxation time of the powder, s (docs/case-file.md, powder_cap): about 1/30 of
+# the time step. It gives the loose powder under the die cover the stiffness Newton needs there;
+# without it every file but the coarse ones stopped before the end (README, Status). Measured
+# effect: zone densities within 0.006 (coarse) and 0.014 g/cm3 (full, against 1e-5 s), punch
+# forces within 1.7 % of their peak (README, Model).
+RELAXATION_TIME = 1e-4
+
 # Radius of the rounded tool corners, in units of h, and facets per corner: each facet turns
 # the outline by 30 degrees and is about h long, so the alpha shape does not bridge the powder
 # corner there (README, "re-entrant corners").
 FILLET = 1.9
 def reproducers():
-    """Two reduced cases that show where the engine stops (README, "status"): only the top step
+    """Reduced cases that show where the rate-independent model stops (README, "status"): only the top step
     (die cover, flat lower punch) or only the bottom step (boss, flat upper punch), coarse."""
     h, out = COARSE_H, {}
     ch, c = FILLET * h, 0.02 * h
@@ -555,6 +537,9 @@ def reproducers():
         case["contact"]["pairs"] = [p for p in case["contact"]["pairs"] if p["bodies"][1] in tools]
         for k in ("regions", "report"):
             case.pop(k)
+        # the reproducers show the rate-independent model's failure: no relaxation time (with
+        # relaxation_time 1e-4 s each of them runs, README, Status)
+        case["materials"]["sint_d10"].pop("relaxation_time")
         case["output"] = {"vtu": False, "progress": False}
         out[name] = case
     # the smallest failing case: a plain ring (no steps) whose top is split between the fixed

@@ -9,11 +9,12 @@
 // R2..R3). Profile and zones 1-5 are the reconstruction of examples/industrial_part/README.md
 // (the monograph's figures 4.30-4.33 are missing). Kinematics Cuadro 4.5, total 1.66 s.
 // Friction only powder-tool: Coulomb mu = 0.1 (the cylinder's Norton-Hoff law, 0.2 -> 0.1 over
-// 1 mm/s, at this process's sliding speeds of 8-48 mm/s; the monograph gives no value),
-// regularised as a Norton-Hoff law with a constant coefficient and v_r = 1 mm/s (0.0992 at
-// 8 mm/s). Numerical devices of the case (README, Model): an initial hydrostatic stress of
-// -2 MPa (elastic, inside the initial cap) and up to 14 halvings of a failed step. The run goes
-// through the run driver, as `pfem run` does.
+// 1 mm/s, at this process's sliding speeds of 8-48 mm/s; the monograph gives no value). The
+// powder starts stress-free. Numerical devices of the case (README, Model): the powder's
+// Duvaut-Lions relaxation time of 1e-4 s (without it the rate-independent cap model cannot hold
+// the loose powder under the die cover; it moves the coarse zones by at most 0.016 g/cm^3
+// against 1e-5 s) and up to 14 halvings of a failed step. The run goes through the run driver,
+// as `pfem run` does.
 //
 // Checks (issue 5):
 //  1. the run reaches the end of stage 3;
@@ -32,14 +33,12 @@
 //  4. mass exact: the particle masses are constant (relative 1e-12).
 // The experiment (Cuadro 4.10) is reported next to the monograph's and the computed values.
 //
-// What the run shows (668 particles, 273 increments with 41 cut-backs, about 13 s): global
-// density 6.826 (mesh) / 6.825 (mass balance); zones 6.856, 6.773, 6.769, 6.886 pass; zone 5 (the
-// boss) ends at 6.479 against 6.86 and FAILS check 3. In this profile the boss column has the
-// lowest compression ratio (2.019 against 2.14 for its neighbours), so the miss comes from the
-// reconstruction (README, Results), not from a tolerance. The run is fragile: with the plain
-// Coulomb law it stops at t = 0.25 s (the slip direction of nearly sticking wall nodes flips
-// between Newton iterations), with v_r = 0.5 mm/s at 0.54 s; v_r = 1 and 2 mm/s complete and give
-// the same zone densities to 0.01 g/cm^3.
+// What the run shows (668 particles, 185 increments with 9 cut-backs, about 8 s): global
+// density 6.826 (mesh) / 6.825 (mass balance); zones 6.859, 6.771, 6.768, 6.887 pass; zone 5 (the
+// boss) ends at 6.462 against 6.86 and FAILS check 3, and stays 0.40-0.49 low on every mesh down
+// to the full h = 0.58 mm. In this profile the boss column has the lowest compression ratio
+// (2.019 against 2.14 for its neighbours), so the miss comes from the reconstruction (README,
+// Results), not from a tolerance.
 #include "pfem/analysis/regions.hpp"
 #include "pfem/driver/run_driver.hpp"
 #include "pfem/model/model.hpp"
