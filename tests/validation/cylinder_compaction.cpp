@@ -55,6 +55,9 @@ const double kH0 = kTravel / (1 - kRho0 / kRhoEnd);
 const double kR = kH0;
 constexpr double kDuration = 48.0;  // s
 constexpr int kIncrements = 100;
+// Powder elasticity and s1-law exponent (powder_material below; the viscous test derives the
+// oedometric modulus and the hardening lag from them).
+constexpr double kE = 20000.0, kNu = 0.3, kS1Exponent = 5.2;
 const double kSpacing = kR / 16;  // 16 particles across the radius
 const double kDieSpacing = kSpacing / 3;
 
@@ -410,8 +413,7 @@ TEST(Validation, CylinderCompactionViscousRegularisation) {
   const CompactionRun r = run_compaction(false);
   ASSERT_TRUE(r.completed) << r.message;
   const double area = M_PI * kR * kR;
-  const double E = 20000, nu = 0.3;
-  const double M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu));
+  const double M = kE * (1 - kNu) / ((1 + kNu) * (1 - 2 * kNu));
   const Stage& end = r.stages.back();
   // dp_inv/dt at the end: second-order backward difference (the pressure rises ever faster,
   // s1 ~ rho^5.2, so a first-order difference lags by ~5 %).
@@ -428,7 +430,7 @@ TEST(Validation, CylinderCompactionViscousRegularisation) {
     check_frictionless(table, v, tag);
     gap[k] = (v.stages.back().f_upper - end.f_upper) / area;
     const double p_inv = end.f_upper / area;
-    const double predicted = taus[k] * (M * eps_dot - dp_dt) * (1 - 5.2 * p_inv / M);
+    const double predicted = taus[k] * (M * eps_dot - dp_dt) * (1 - kS1Exponent * p_inv / M);
     table.note(tag + "final punch pressure [MPa]", v.stages.back().f_upper / area);
     table.note(tag + "cut-backs", double(v.cutbacks));
     if (k == 2)
@@ -559,12 +561,12 @@ json powder_material(bool implex, double relaxation_time) {
   json m = {{"type", "powder_cap"},
           {"density", kRho0},
           {"reference_density", 7.85},
-          {"E", 20000.0},
-          {"nu", 0.3},
+          {"E", kE},
+          {"nu", kNu},
           {"b1", 2.2},
           {"b2", 1e-5},
           {"s1_coefficient", 0.0075},
-          {"s1_exponent", 5.2},
+          {"s1_exponent", kS1Exponent},
           {"s2", 1.0},
           {"gamma", 0.9},
           {"xi", 0.9}};
