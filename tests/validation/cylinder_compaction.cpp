@@ -276,6 +276,13 @@ CompactionRun run_compaction(bool wall_friction, bool implex = false,
   return out;
 }
 
+// The rate-independent frictionless run at kIncrements, shared by the tests that compare with
+// it (it is deterministic, so one run serves them all).
+const CompactionRun& frictionless_run() {
+  static const CompactionRun r = run_compaction(false);
+  return r;
+}
+
 // Janssen's slice estimate of the transmitted ratio, F_lower / F_upper = exp(-4 mu k H / D),
 // with mu the law's coefficient at the mean wall sliding speed and k the measured lateral
 // pressure coefficient at the wall (the estimate assumes the whole wall slides).
@@ -345,7 +352,7 @@ void check_frictionless(validation::ResultTable& table, const CompactionRun& r,
 
 TEST(Validation, CylinderCompaction) {
   validation::ResultTable table;
-  const CompactionRun r = run_compaction(false);
+  const CompactionRun& r = frictionless_run();
   table.note("frictionless: run time [s]", r.seconds);
   ASSERT_TRUE(r.completed) << r.message;
   ASSERT_FALSE(r.stages.empty());
@@ -372,7 +379,7 @@ TEST(Validation, CylinderCompactionImplex) {
   double gap[3] = {0, 0, 0};
   for (int level = 0; level < 3; ++level) {
     const int n = kIncrements << level;
-    const CompactionRun r = run_compaction(false, false, n);
+    const CompactionRun& r = level == 0 ? frictionless_run() : run_compaction(false, false, n);
     const CompactionRun e = level == 0 ? x : run_compaction(false, true, n);
     ASSERT_TRUE(r.completed && e.completed) << r.message << e.message;
     ASSERT_EQ(e.stages.size(), r.stages.size());
@@ -410,7 +417,7 @@ TEST(Validation, CylinderCompactionImplex) {
 //    order w^2 and the lag of o behind a pressure rate that grows; w = 0.09-0.29 here).
 TEST(Validation, CylinderCompactionViscousRegularisation) {
   validation::ResultTable table("results_viscous.csv");
-  const CompactionRun r = run_compaction(false);
+  const CompactionRun& r = frictionless_run();
   ASSERT_TRUE(r.completed) << r.message;
   const double area = M_PI * kR * kR;
   const double M = kE * (1 - kNu) / ((1 + kNu) * (1 - 2 * kNu));
@@ -463,7 +470,7 @@ TEST(Validation, CylinderCompactionViscousRegularisation) {
 // mesh kept (remeshing.every = 0) the run reaches the end.
 TEST(Validation, CylinderCompactionWallFriction) {
   validation::ResultTable table("results_wall_friction.csv");
-  const CompactionRun r = run_compaction(false);
+  const CompactionRun& r = frictionless_run();
   ASSERT_TRUE(r.completed) << r.message;
   const CompactionRun rf = run_compaction(true);
   table.note("wall friction: run time [s]", rf.seconds);
