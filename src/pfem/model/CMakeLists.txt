@@ -1,1 +1,1 @@
-target_sources(pfem PRIVATE particle_generation.cpp model.cpp)
+target_sources(pfem PRIVATE particle_generation.cpp model.cpp particle_merging.cpp body_remesher.cpp)
