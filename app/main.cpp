@@ -52,9 +52,9 @@ void print_model_summary(const pfem::CaseConfig& config, const pfem::Simulation&
   fmt::print("case      : {} ({})\n", config.title, config.source_path);
   fmt::print("analysis  : {}, scheme {}, dt {} s, end {} s\n",
              config.analysis == pfem::AnalysisType::Axisymmetric ? "axisymmetric" : "plane strain",
-             config.time.scheme, config.time.dt, config.time.end_time);
+             to_string(config.time.scheme), config.time.dt, config.time.end_time);
   fmt::print("remeshing : alpha {}, every {} increment(s), {} smoothing\n", config.remesh.alpha,
-             config.remesh.every, config.remesh.smoothing);
+             config.remesh.every, to_string(config.remesh.smoothing));
   for (const auto& b : m.bodies)
     fmt::print("body      : {:<16} {:>8} particles {:>8} triangles {:>3} boundary loop(s)\n",
                b.name, b.particles.size(), b.triangles.size(), b.boundary_loops.size());
@@ -130,7 +130,7 @@ std::vector<pfem::CaseConfig> validate_sweep_cases(const std::vector<pfem::Sweep
   for (const pfem::SweepCase& c : cases) {
     try {
       configs.push_back(pfem::parse_case(c.case_json, case_path));
-      pfem::parse_report_spec(configs.back().report);
+      pfem::parse_report_spec(pfem::report_section(configs.back()));
       if (models) (void)pfem::build_model(configs.back());
     } catch (const pfem::InputError& e) {
       throw pfem::InputError("sweep case " + c.describe() + ": " + e.what());
@@ -238,7 +238,7 @@ int main(int argc, char** argv) {
     if (!only.empty())
       throw pfem::InputError("--only: the case file has no sweep (--only picks sweep cases)");
     const pfem::CaseConfig config = pfem::parse_case(case_json, case_path);
-    pfem::parse_report_spec(config.report);  // a bad `report` section is an input error too
+    pfem::parse_report_spec(pfem::report_section(config));  // a bad `report` section is an input error too
     print_warnings(config);
     if (check->parsed()) {
       pfem::Simulation sim(config, pfem::build_model(config));
@@ -261,7 +261,7 @@ int main(int argc, char** argv) {
                     .string();
     if (!quiet) {
       fmt::print("pfem run {} -> {}\n", case_path, out_dir);
-      fmt::print("resolved settings:\n{}\n", config.resolved.dump(2));
+      fmt::print("resolved settings:\n{}\n", pfem::resolved_case(config).dump(2));
     }
     pfem::RunOptions options;
     options.out_dir = out_dir;

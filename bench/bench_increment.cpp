@@ -372,7 +372,7 @@ void breakdown(const pfem::Simulation& sim, const std::vector<pfem::Triangle>& p
   r.solver_first = r.solver_second = std::numeric_limits<double>::infinity();
   for (int k = 0; k < reps; ++k) {
     LinearSolver solver;
-    solver.set_policy("auto");
+    solver.set_policy(pfem::LinearSolverPolicy::Auto);
     VectorX xs;
     auto t0 = Clock::now();
     solver.factorize_and_solve(K, true, rhs, xs, true);

@@ -96,7 +96,7 @@ TEST(CaseParser, BundledExampleParses) {
   const CaseConfig c = load_case_file(file.string());
   EXPECT_EQ(c.source_path, file.string());
   EXPECT_EQ(c.analysis, AnalysisType::PlaneStrain);
-  EXPECT_EQ(c.time.scheme, "quasi_static");
+  EXPECT_EQ(c.time.scheme, TimeScheme::QuasiStatic);
   EXPECT_DOUBLE_EQ(c.time.dt, 0.1);
   EXPECT_DOUBLE_EQ(c.time.end_time, 1.0);
   ASSERT_EQ(c.materials.size(), 1u);
@@ -108,10 +108,10 @@ TEST(CaseParser, BundledExampleParses) {
   EXPECT_EQ(c.bodies[0].geometry.outline.size(), 4u);
   EXPECT_DOUBLE_EQ(c.bodies[0].geometry.spacing, 1.0);
   ASSERT_EQ(c.bcs.size(), 1u);
-  EXPECT_EQ(c.bcs[0].type, "fixed");
+  EXPECT_EQ(c.bcs[0].type, BcType::Fixed);
   EXPECT_EQ(c.bcs[0].value, (std::vector<double>{0.0, 0.0}));
   ASSERT_EQ(c.loads.size(), 1u);
-  EXPECT_EQ(c.loads[0].type, "pressure");
+  EXPECT_EQ(c.loads[0].type, LoadType::Pressure);
   EXPECT_EQ(c.loads[0].value, std::vector<double>{10.0});
   EXPECT_DOUBLE_EQ(c.loads[0].table.at(0.5)[0], 0.5);
   EXPECT_TRUE(c.output.png);
@@ -151,7 +151,7 @@ TEST(CaseParser, MinimalCaseGetsEveryDefault) {
 
   EXPECT_DOUBLE_EQ(c.remesh.alpha, 1.2);
   EXPECT_EQ(c.remesh.every, 1);
-  EXPECT_EQ(c.remesh.smoothing, "incremental");
+  EXPECT_EQ(c.remesh.smoothing, SmoothingMode::Incremental);
 
   ASSERT_EQ(c.materials.size(), 1u);
   EXPECT_EQ(c.materials[0].name, "steel");
@@ -196,12 +196,12 @@ TEST(CaseParser, DensityIsConvertedFromGramsPerCubicCentimetre) {
   ASSERT_TRUE(c.initial_conditions[0].density.has_value());
   EXPECT_DOUBLE_EQ(*c.initial_conditions[0].density, 2.5e-9);
   // echoed in the input unit
-  EXPECT_DOUBLE_EQ(c.resolved["materials"]["steel"]["density"].get<double>(), 7.85);
+  EXPECT_DOUBLE_EQ(resolved_case(c)["materials"]["steel"]["density"].get<double>(), 7.85);
 }
 
 TEST(CaseParser, ResolvedJsonHasDefaultsAndParsesToTheSameCase) {
   const CaseConfig c = parse_case(minimal());
-  const json& r = c.resolved;
+  const json& r = resolved_case(c);
   EXPECT_DOUBLE_EQ(r["remeshing"]["alpha"].get<double>(), 1.2);
   EXPECT_EQ(r["remeshing"]["every"].get<int>(), 1);
   EXPECT_DOUBLE_EQ(r["remeshing"]["merge_distance"].get<double>(), 0.0);  // off
@@ -230,14 +230,14 @@ TEST(CaseParser, ResolvedJsonHasDefaultsAndParsesToTheSameCase) {
 
   // The resolved tree is itself a valid case describing the same run.
   const CaseConfig again = parse_case(r);
-  EXPECT_EQ(again.resolved, r);
+  EXPECT_EQ(resolved_case(again), r);
 }
 
 TEST(CaseParser, FullCaseRoundTripsThroughResolved) {
   const fs::path file = source_root() / "examples" / "elastic_block" / "case.json";
   const CaseConfig c = load_case_file(file.string());
-  EXPECT_EQ(c.resolved["output"]["png"]["width"].get<int>(), 900);
-  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+  EXPECT_EQ(resolved_case(c)["output"]["png"]["width"].get<int>(), 900);
+  EXPECT_EQ(resolved_case(parse_case(resolved_case(c))), resolved_case(c));
 }
 
 TEST(CaseParser, BossakDerivesNewmarkParameters) {
@@ -286,7 +286,7 @@ TEST(CaseParser, BoundaryConditionsLoadsAndSelections) {
   EXPECT_EQ(g.outline.size(), 4u);
   ASSERT_EQ(g.holes.size(), 1u);
   EXPECT_EQ(g.holes[0].size(), 3u);
-  EXPECT_EQ(g.fill, "jittered");
+  EXPECT_EQ(g.fill, FillPattern::Jittered);
   EXPECT_EQ(g.seed, 7u);
   EXPECT_FALSE(g.boundary_nodes);
   EXPECT_EQ(c.bodies[1].initial_velocity, Vec2(1, -2));
@@ -311,7 +311,7 @@ TEST(CaseParser, BoundaryConditionsLoadsAndSelections) {
 
   EXPECT_EQ(c.loads[0].value, (std::vector<double>{0, -5}));
   EXPECT_TRUE(c.loads[0].table.empty());
-  EXPECT_EQ(c.loads[1].type, "point_force");
+  EXPECT_EQ(c.loads[1].type, LoadType::PointForce);
   EXPECT_DOUBLE_EQ(c.loads[1].table.at(0.25)[0], 0.5);
 
   const InitialConditionConfig& ic = c.initial_conditions[0];
@@ -319,7 +319,7 @@ TEST(CaseParser, BoundaryConditionsLoadsAndSelections) {
   EXPECT_DOUBLE_EQ(*ic.angular_velocity, 2.0);
   EXPECT_EQ(*ic.rotation_center, Vec2(35, 5));
   EXPECT_DOUBLE_EQ((*ic.stress)[2], -3.0);
-  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+  EXPECT_EQ(resolved_case(parse_case(resolved_case(c))), resolved_case(c));
 }
 
 TEST(CaseParser, LowRemeshAlphaIsAcceptedWithAWarning) {
@@ -358,7 +358,7 @@ TEST(CaseParser, ToolsAndContactPairs) {
   EXPECT_EQ(punch.outline[0], Vec2(2, 10.5));
   EXPECT_EQ(punch.outline[2], Vec2(18, 15));
   EXPECT_DOUBLE_EQ(punch.spacing, 0.5);
-  EXPECT_EQ(punch.motion, "displacement");
+  EXPECT_EQ(punch.motion, ToolMotion::Displacement);
   EXPECT_EQ(punch.table.t, (std::vector<double>{0, 1}));
   EXPECT_EQ(punch.table.values[1], (std::vector<double>{0, -2}));
   EXPECT_DOUBLE_EQ(punch.table.at(0.25)[1], -0.5);
@@ -375,7 +375,7 @@ TEST(CaseParser, ToolsAndContactPairs) {
   EXPECT_EQ(floor.outline[0], Vec2(25, 0));
   EXPECT_EQ(floor.outline[1], Vec2(-5, 0));
   EXPECT_DOUBLE_EQ(floor.spacing, 1.0);
-  EXPECT_EQ(floor.motion, "fixed");
+  EXPECT_EQ(floor.motion, ToolMotion::Fixed);
   EXPECT_TRUE(floor.table.empty());
   EXPECT_FALSE(floor.rotation_center.has_value());
   EXPECT_TRUE(floor.rotation.empty());
@@ -394,7 +394,7 @@ TEST(CaseParser, ToolsAndContactPairs) {
   EXPECT_DOUBLE_EQ(p0.reach_alpha, 1.4);
   EXPECT_DOUBLE_EQ(p0.reference_gap, 0.0);
   EXPECT_EQ(p0.friction.law, "coulomb");  // the law of the defaults, mu overridden
-  EXPECT_DOUBLE_EQ(p0.friction.mu, 0.3);
+  EXPECT_DOUBLE_EQ(p0.friction.parameters.number("mu"), 0.3);
 
   const ContactPairConfig& p1 = c.contacts[1];
   EXPECT_EQ(p1.json_path, "contact.pairs[1]");
@@ -409,14 +409,14 @@ TEST(CaseParser, ToolsAndContactPairs) {
   EXPECT_DOUBLE_EQ(p1.reference_gap, 0.01);
   const FrictionConfig& nh = p1.friction;
   EXPECT_EQ(nh.law, "norton_hoff");
-  EXPECT_DOUBLE_EQ(nh.mu, 0.0);  // another law starts from the built-in values
-  EXPECT_DOUBLE_EQ(nh.mu_static, 0.3);
-  EXPECT_DOUBLE_EQ(nh.mu_dynamic, 0.1);
-  EXPECT_DOUBLE_EQ(nh.velocity_scale, 2.0);
-  EXPECT_DOUBLE_EQ(nh.exponent, 0.5);
-  EXPECT_DOUBLE_EQ(nh.velocity_regularisation, 1e-4);
-  EXPECT_DOUBLE_EQ(nh.density_sensitivity, 0.5);
-  EXPECT_DOUBLE_EQ(nh.reference_relative_density, 0.6);
+  EXPECT_EQ(nh.parameters.numbers.count("mu"), 0u);  // another law starts from its own defaults
+  EXPECT_DOUBLE_EQ(nh.parameters.number("mu_static"), 0.3);
+  EXPECT_DOUBLE_EQ(nh.parameters.number("mu_dynamic"), 0.1);
+  EXPECT_DOUBLE_EQ(nh.parameters.number("velocity_scale"), 2.0);
+  EXPECT_DOUBLE_EQ(nh.parameters.number("exponent"), 0.5);
+  EXPECT_DOUBLE_EQ(nh.parameters.number("velocity_regularisation"), 1e-4);
+  EXPECT_DOUBLE_EQ(nh.parameters.number("density_sensitivity"), 0.5);
+  EXPECT_DOUBLE_EQ(nh.parameters.number("reference_relative_density"), 0.6);
 
   const ContactPairConfig& p2 = c.contacts[2];  // self-contact
   EXPECT_EQ(p2.a, "billet");
@@ -429,14 +429,14 @@ TEST(CaseParser, ToolsAndContactPairs) {
   EXPECT_DOUBLE_EQ(p2.reach_alpha, 1.4);
   EXPECT_DOUBLE_EQ(p2.reference_gap, 0.0);
   EXPECT_EQ(p2.friction.law, "frictionless");
-  EXPECT_DOUBLE_EQ(p2.friction.mu, 0.0);
+  EXPECT_TRUE(p2.friction.parameters.numbers.empty());
 
   // The floor is in no pair: accepted, with a warning.
   ASSERT_EQ(c.warnings.size(), 1u);
   EXPECT_EQ(c.warnings[0], "tools[1]: tool 'floor' is in no contact pair, so nothing touches it");
 
   // The resolved case spells out every pair option and parses back to the same case.
-  const json& r = c.resolved;
+  const json& r = resolved_case(c);
   EXPECT_EQ(r["tools"][1]["motion"], json({{"type", "fixed"}}));
   EXPECT_EQ(r["tools"][1]["closed"], false);
   EXPECT_EQ(r["tools"][0]["closed"], true);
@@ -447,12 +447,12 @@ TEST(CaseParser, ToolsAndContactPairs) {
   EXPECT_EQ(r["contact"]["pairs"][2]["friction"], json({{"law", "frictionless"}}));
   EXPECT_DOUBLE_EQ(r["contact"]["pairs"][1]["friction"]["velocity_scale"].get<double>(), 2.0);
   const CaseConfig again = parse_case(r);
-  EXPECT_EQ(again.resolved, r);
+  EXPECT_EQ(resolved_case(again), r);
   ASSERT_EQ(again.contacts.size(), 3u);
   EXPECT_EQ(again.contacts[0].friction.law, "coulomb");
-  EXPECT_DOUBLE_EQ(again.contacts[0].friction.mu, 0.3);
+  EXPECT_DOUBLE_EQ(again.contacts[0].friction.parameters.number("mu"), 0.3);
   EXPECT_EQ(again.contacts[1].friction.law, "norton_hoff");
-  EXPECT_DOUBLE_EQ(again.contacts[1].friction.reference_relative_density, 0.6);
+  EXPECT_DOUBLE_EQ(again.contacts[1].friction.parameters.number("reference_relative_density"), 0.6);
   EXPECT_EQ(again.contacts[2].a_index, 1);
   EXPECT_EQ(again.tools[0].rotation.values, punch.rotation.values);
 }
@@ -469,17 +469,17 @@ TEST(CaseParser, PairsInheritTheContactDefaults) {
   ASSERT_EQ(c.contacts.size(), 3u);
   EXPECT_EQ(c.contacts[0].b_index, 2);  // floor is tools[1]: entity 1 + 1
   EXPECT_EQ(c.contacts[0].friction.law, "norton_hoff");
-  EXPECT_DOUBLE_EQ(c.contacts[0].friction.mu_static, 0.4);
-  EXPECT_DOUBLE_EQ(c.contacts[0].friction.exponent, 0.2);
-  EXPECT_DOUBLE_EQ(c.contacts[0].friction.velocity_scale, 1.0);
-  EXPECT_DOUBLE_EQ(c.contacts[1].friction.mu_dynamic, 0.2);
-  EXPECT_DOUBLE_EQ(c.contacts[1].friction.exponent, 0.7);
+  EXPECT_DOUBLE_EQ(c.contacts[0].friction.parameters.number("mu_static"), 0.4);
+  EXPECT_DOUBLE_EQ(c.contacts[0].friction.parameters.number("exponent"), 0.2);
+  EXPECT_DOUBLE_EQ(c.contacts[0].friction.parameters.number("velocity_scale"), 1.0);
+  EXPECT_DOUBLE_EQ(c.contacts[1].friction.parameters.number("mu_dynamic"), 0.2);
+  EXPECT_DOUBLE_EQ(c.contacts[1].friction.parameters.number("exponent"), 0.7);
   EXPECT_EQ(c.contacts[1].b_index, 1);
   EXPECT_EQ(c.contacts[2].friction.law, "coulomb");
-  EXPECT_DOUBLE_EQ(c.contacts[2].friction.mu, 0.1);
-  EXPECT_DOUBLE_EQ(c.contacts[2].friction.mu_static, 0.0);
+  EXPECT_DOUBLE_EQ(c.contacts[2].friction.parameters.number("mu"), 0.1);
+  EXPECT_EQ(c.contacts[2].friction.parameters.numbers.count("mu_static"), 0u);
   EXPECT_TRUE(c.warnings.empty());  // both tools are used, the floor faces the block correctly
-  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+  EXPECT_EQ(resolved_case(parse_case(resolved_case(c))), resolved_case(c));
 }
 
 TEST(CaseParser, OpenToolDrawnTheWrongWayRoundGivesAWarning) {
@@ -605,6 +605,8 @@ TEST(CaseParser, RejectsBadInputWithThePathInTheMessage) {
        "bodies[0].geometry.polygon[1]: expected an array of 2 numbers [x, y], got 3"},
       {"inverted rectangle", [](json& j) { j["bodies"][0]["geometry"]["rectangle"] = {5, 0, 1, 1}; },
        "bodies[0].geometry.rectangle: needs xmin < xmax and ymin < ymax"},
+      {"unknown fill", [](json& j) { j["bodies"][0]["geometry"]["fill"] = "hexagonal"; },
+       "bodies[0].geometry.fill: must be one of regular, triangular, jittered; got 'hexagonal'"},
       {"jitter too large", [](json& j) { j["bodies"][0]["geometry"]["jitter"] = 0.5; },
        "bodies[0].geometry.jitter: must be in [0, 0.5), got 0.5"},
       {"missing msh file",
@@ -793,18 +795,18 @@ TEST(CaseParser, RejectsBadToolsAndContactWithThePathInTheMessage) {
        "'colomb' (did you mean 'coulomb'?)"},
       {"coulomb with negative mu",
        pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "coulomb", "mu": -0.1}}])"),
-       "contact.pairs[0].friction.mu: must be >= 0, got -0.1"},
+       "contact.pairs[0].friction.parameters.number("mu"): must be >= 0, got -0.1"},
       {"coulomb without mu",
        pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "coulomb"}}])"),
-       "contact.pairs[0].friction.mu: required value is missing"},
+       "contact.pairs[0].friction.parameters.number("mu"): required value is missing"},
       {"norton_hoff exponent 2",
        pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "norton_hoff",
                  "mu_static": 0.2, "mu_dynamic": 0.1, "exponent": 2}}])"),
-       "contact.pairs[0].friction.exponent: must be in [0, 1], got 2"},
+       "contact.pairs[0].friction.parameters.number("exponent"): must be in [0, 1], got 2"},
       {"norton_hoff zero velocity scale",
        pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "norton_hoff",
                  "mu_static": 0.2, "mu_dynamic": 0.1, "velocity_scale": 0}}])"),
-       "contact.pairs[0].friction.velocity_scale: must be > 0, got 0"},
+       "contact.pairs[0].friction.parameters.number("velocity_scale"): must be > 0, got 0"},
       {"key of another law",
        pairs(R"([{"bodies": ["block", "punch"], "friction": {"law": "norton_hoff", "mu": 0.2}}])"),
        "contact.pairs[0].friction: key 'mu' belongs to law 'coulomb' (the law here is "
@@ -934,7 +936,7 @@ TEST(CaseFile, RelativeMshPathIsResolvedAgainstTheCaseFolderAndCommentsAreAllowe
   const CaseConfig c = load_case_file((dir / "case.json").string());
   EXPECT_EQ(fs::path(c.bodies[0].geometry.msh_file), (dir / "meshes" / "part.msh").lexically_normal());
   EXPECT_DOUBLE_EQ(c.bodies[0].geometry.spacing, 0.0);
-  EXPECT_FALSE(c.resolved["bodies"][0]["geometry"].contains("spacing"));
+  EXPECT_FALSE(resolved_case(c)["bodies"][0]["geometry"].contains("spacing"));
   fs::remove_all(dir);
 }
 
@@ -962,11 +964,11 @@ TEST(CaseParser, SpacingFieldPointAndSegment) {
   EXPECT_DOUBLE_EQ(f.at(Vec2(13, 4)), 0.25 + 0.2 * 5);
   EXPECT_DOUBLE_EQ(f.at(Vec2(30, 0)), 2.0);
   EXPECT_TRUE(c.warnings.empty());
-  const json& r = c.resolved["bodies"][0]["geometry"];
+  const json& r = resolved_case(c)["bodies"][0]["geometry"];
   EXPECT_DOUBLE_EQ(r["spacing"].get<double>(), 2.0);
   EXPECT_EQ(r["spacing_field"]["point"], json({10.0, 0.0}));
   EXPECT_FALSE(r.contains("fill"));  // the lattice options do not apply
-  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+  EXPECT_EQ(resolved_case(parse_case(resolved_case(c))), resolved_case(c));
 
   // A segment source, an explicit nominal spacing, and a quick growth (accepted with a warning).
   g["spacing_field"] =
@@ -983,7 +985,7 @@ TEST(CaseParser, SpacingFieldPointAndSegment) {
   ASSERT_EQ(c.warnings.size(), 1u);
   EXPECT_EQ(c.warnings[0].rfind("bodies[0].geometry.spacing_field.growth: 0.5 > 0.3", 0), 0u)
       << c.warnings[0];
-  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+  EXPECT_EQ(resolved_case(parse_case(resolved_case(c))), resolved_case(c));
 
   // Several segments (both sides of a punch): the distance is to the nearest one.
   g["spacing_field"] = json::parse(
@@ -995,9 +997,9 @@ TEST(CaseParser, SpacingFieldPointAndSegment) {
   EXPECT_DOUBLE_EQ(m.at(Vec2(5, 4)), 0.4 + 0.1 * 3);    // nearest: the first segment
   EXPECT_DOUBLE_EQ(m.at(Vec2(-6, 4)), 0.4 + 0.1 * 4);   // nearest: the second one
   EXPECT_DOUBLE_EQ(m.at(Vec2(0, 4)), 0.4 + 0.1 * 2);    // halfway between them
-  EXPECT_EQ(c.resolved["bodies"][0]["geometry"]["spacing_field"]["segments"],
+  EXPECT_EQ(resolved_case(c)["bodies"][0]["geometry"]["spacing_field"]["segments"],
             json::parse("[[2, 0, 2, 10], [-2, 0, -2, 10]]"));
-  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+  EXPECT_EQ(resolved_case(parse_case(resolved_case(c))), resolved_case(c));
 }
 
 TEST(CaseParser, RejectsBadSpacingFieldWithThePathInTheMessage) {
@@ -1145,7 +1147,7 @@ TEST(CaseFile, TimeStepStages) {
 TEST(CaseFile, BodyFormulationDefaultsToStandardAndIsChecked) {
   json j = minimal();
   EXPECT_EQ(parse_case(j).bodies[0].formulation, ElementFormulation::Standard);
-  EXPECT_EQ(parse_case(j).resolved["bodies"][0]["formulation"], "standard");
+  EXPECT_EQ(resolved_case(parse_case(j))["bodies"][0]["formulation"], "standard");
   j["bodies"][0]["formulation"] = "fbar";
   EXPECT_EQ(parse_case(j).bodies[0].formulation, ElementFormulation::Fbar);
   j["bodies"][0]["formulation"] = "f-bar";

@@ -1,5 +1,7 @@
 // Unit tests of the ACIM contact: the virtual-element gap identity (SPEC §5 erratum), tangents of
 // every friction law against finite differences, and the interface-mesh construction.
+#include "pfem/contact/friction_norton_hoff.hpp"
+#include "pfem/contact/friction_registry.hpp"
 #include "pfem/contact/interface_kernel.hpp"
 #include "pfem/contact/interface_mesh.hpp"
 #include "test_support.hpp"
@@ -28,20 +30,26 @@ InterfaceElement make_element(const Vec2& p, const Vec2& q1, const Vec2& q2) {
   return el;
 }
 
-ContactPairConfig pair_with(const std::string& law) {
+const std::map<std::string, double> kNortonHoff = {
+    {"mu_static", 0.2},         {"mu_dynamic", 0.5},         {"velocity_scale", 2.0},
+    {"exponent", 0.4},          {"velocity_regularisation", 0.05},
+    {"density_sensitivity", 1.5}, {"reference_relative_density", 0.4}};
+
+// `changes` override the law's test parameters.
+ContactPairConfig pair_with(const std::string& law, std::map<std::string, double> changes = {}) {
   ContactPairConfig c;
   c.normal_penalty = 1e4;
   c.tangent_penalty = 1e2;
-  c.friction.law = law;
-  c.friction.mu = 0.3;
-  c.friction.mu_static = 0.2;
-  c.friction.mu_dynamic = 0.5;
-  c.friction.velocity_scale = 2.0;
-  c.friction.exponent = 0.4;
-  c.friction.velocity_regularisation = 0.05;
-  c.friction.density_sensitivity = 1.5;
-  c.friction.reference_relative_density = 0.4;
+  std::map<std::string, double> values;
+  if (law == "coulomb") values = {{"mu", 0.3}};
+  if (law == "norton_hoff") values = kNortonHoff;
+  for (const auto& [key, value] : changes) values[key] = value;
+  c.friction = make_friction(law, values);
   return c;
+}
+
+double norton_hoff_mu(const FrictionConfig& f, double speed, double eta, double* dmu) {
+  return NortonHoffParameters::from(f.parameters).mu(speed, eta, dmu);
 }
 
 // frozen: evaluate every response with that state frozen (newton.contact_freeze_after).
@@ -191,11 +199,11 @@ TEST(InterfaceKernel, FrozenStatesAreKeptAndTheirForceErrorMeasured) {
 TEST(InterfaceKernel, NortonHoffTangentMatchesFdOnTheStickingBranch) {
   const Vec2 q1(0.0, 0.0), q2(1.2, 0.1), p(0.5, -0.02);
   const InterfaceElement el = make_element(p, q1, q2);
-  ContactPairConfig pair = pair_with("norton_hoff");
-  pair.friction.exponent = 0.0;
-  pair.friction.velocity_regularisation = 1e-3;
-  pair.friction.density_sensitivity = 0.0;
-  const double dt = 0.48, vr = pair.friction.velocity_regularisation;
+  const double vr = 1e-3;
+  const ContactPairConfig pair = pair_with(
+      "norton_hoff",
+      {{"exponent", 0.0}, {"velocity_regularisation", vr}, {"density_sensitivity", 0.0}});
+  const double dt = 0.48;
   for (double v : {0.0, 0.3 * vr, vr, 3 * vr, 100 * vr, -0.3 * vr, -3 * vr}) {
     // p pressed 0.01 mm into the base and slid along T by v dt.
     Vec6 du = Vec6::Zero();

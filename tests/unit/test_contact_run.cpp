@@ -429,7 +429,7 @@ TEST(ContactRun, PunchTouchingAtStartLoadsTheBlockFromTheFirstStep) {
   j["tools"][0]["motion"]["table"] = {{0.0, 0.0, 0.0}, {0.5, 0.0, -0.004}};
   j["time"]["end_time"] = 0.5;
   const CaseConfig cfg = parse_case(j);
-  ASSERT_EQ(cfg.time.predictor, "zero");
+  ASSERT_EQ(cfg.time.predictor, Predictor::Zero);
   Simulation sim(cfg, build_model(cfg));
   for (int k = 0; k < 3; ++k) {
     const StepReport r = sim.advance(0.05);

@@ -337,8 +337,8 @@ TEST(SparseSystem, AssemblyMatchesDenseAndSolversAgree) {
   for (int i = 0; i < A.rows(); ++i) A.coeffRef(i, i) += 1.0;
   VectorX b = VectorX::LinSpaced(A.rows(), 1.0, 2.0), x1, x2, x3;
   LinearSolver s1, s2, s3;
-  s1.set_policy("cholmod");
-  s2.set_policy("umfpack");
+  s1.set_policy(LinearSolverPolicy::Cholmod);
+  s2.set_policy(LinearSolverPolicy::Umfpack);
   ASSERT_TRUE(s1.factorize_and_solve(A, true, b, x1, true));
   ASSERT_TRUE(s2.factorize_and_solve(A, true, b, x2, true));
   EXPECT_STREQ(s1.last_backend(), "cholmod");

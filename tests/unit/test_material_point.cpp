@@ -280,7 +280,7 @@ TEST(MaterialPoint, ParseErrorsNameTheJsonPath) {
   powder["material"]["b1"] = 0.3;
   const MaterialPointCase c = parse_material_point_case(powder);
   EXPECT_EQ(c.material.type, "powder_cap");
-  EXPECT_EQ(c.material.extra.at("b1").get<double>(), 0.3);
+  EXPECT_EQ(c.material.parameters.number("b1"), 0.3);
   EXPECT_EQ(c.material.json_path, "material");
 }
 

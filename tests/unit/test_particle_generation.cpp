@@ -46,7 +46,8 @@ GeometryConfig config(std::vector<Vec2> outline, double s, const std::string& fi
   GeometryConfig g;
   g.outline = std::move(outline);
   g.spacing = s;
-  g.fill = fill;
+  for (const auto& entry : pfem::enum_table(pfem::FillPattern{}))
+    if (fill == entry.name) g.fill = entry.value;
   g.boundary_nodes = boundary_nodes;
   return g;
 }
@@ -398,9 +399,6 @@ TEST(ParticleGeneration, DegenerateInputThrows) {
   expect_input_error(
       [&] { pfem::generate_particles(config({Vec2(0, 0), Vec2(1, 0), Vec2(2, 0)}, 0.1), kPath); },
       {kPath + ".polygon"});
-  expect_input_error(
-      [&] { pfem::generate_particles(config(rect(0, 0, 1, 1), 0.1, "hexagonal"), kPath); },
-      {kPath + ".fill", "hexagonal"});
   // A hole sticking out of the body.
   auto g = config(rect(0, 0, 1, 1), 0.1);
   g.holes = {rect(0.5, 0.5, 2, 2)};

@@ -56,7 +56,7 @@ struct Model {
   powder::PowderParameters prm;
   explicit Model(const json& j)
       : cfg(parse_material_config(j, "material")), mat(make_material(cfg)),
-        prm(powder::parse_powder_parameters(cfg, false, {"integration", "relaxation_time"})) {}
+        prm(powder::parse_powder_parameters(cfg)) {}
   StateVec state(const Voigt& stress) const {
     StateVec s = StateVec::Zero();
     s.segment<4>(kStressOffset) = stress;

@@ -1,6 +1,7 @@
 // Unit tests of the powder flow model (SPEC §6.2; docs/theory/flow-model.md): parameter
 // validation, the shared surfaces, zone classification of the implicit part, and the
 // consistency of the IMPL-EX explicit part with the implicit one.
+#include "pfem/io/case.hpp"
 #include "pfem/material/powder_flow.hpp"
 #include "pfem/material/powder_surfaces.hpp"
 
@@ -24,22 +25,21 @@ nlohmann::json spec_extra() {
           {"s1_exponent", 5.2},        {"s2", 1.0},  {"gamma", 0.9}, {"xi", 0.9}};
 }
 
+// The material block `extra` plus the elastic constants, as the case parser reads it.
 MaterialConfig config(const nlohmann::json& extra, double E = 0.1, double nu = 0.3,
                       double density_gcc = 1.58) {
-  MaterialConfig c;
-  c.name = "powder";
-  c.json_path = "materials.powder";
-  c.type = "powder_flow";
-  c.E = E;
-  c.nu = nu;
-  c.density = density_gcc * units::g_per_cm3;
-  c.extra = extra;
-  return c;
+  nlohmann::json j = extra;
+  j["type"] = "powder_flow";
+  j["E"] = E;
+  j["nu"] = nu;
+  j["density"] = density_gcc;
+  return parse_material_config(j, "materials.powder");
 }
 
-std::string error_of(const MaterialConfig& c) {
+// The message of a block that the parser or the model rejects ("" if accepted).
+std::string error_of(const nlohmann::json& extra, double E = 0.1, double nu = 0.3) {
   try {
-    make_powder_flow(c);
+    make_powder_flow(config(extra, E, nu));
   } catch (const InputError& e) {
     return e.what();
   }
@@ -96,15 +96,15 @@ TEST(PowderFlowParameters, ErrorsNameTheJsonPathAndTheRange) {
   {
     auto x = spec_extra();
     x.erase("b1");
-    const std::string msg = error_of(config(x));
+    const std::string msg = error_of(x);
     EXPECT_NE(msg.find("materials.powder.b1"), std::string::npos) << msg;
     EXPECT_NE(msg.find("missing"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("(0, inf)"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("> 0"), std::string::npos) << msg;
   }
   {
     auto x = spec_extra();
     x["b3"] = 1;
-    const std::string msg = error_of(config(x));
+    const std::string msg = error_of(x);
     EXPECT_NE(msg.find("materials.powder.b3"), std::string::npos) << msg;
     EXPECT_NE(msg.find("unknown"), std::string::npos) << msg;
   }
@@ -113,35 +113,35 @@ TEST(PowderFlowParameters, ErrorsNameTheJsonPathAndTheRange) {
         {"gamma", 1.5, "(0, 1]"},
         {"xi", -0.1, "[0, 1]"},
         {"xi", 1.1, "[0, 1]"},
-        {"s2", 0.0, "(0, inf)"},
-        {"b2", -1.0, "(0, inf)"},
-        {"s1_exponent", -2.0, "(0, inf)"},
-        {"s1_coefficient", 0.0, "(0, inf)"}}) {
+        {"s2", 0.0, "> 0"},
+        {"b2", -1.0, "> 0"},
+        {"s1_exponent", -2.0, "> 0"},
+        {"s1_coefficient", 0.0, "> 0"}}) {
     auto x = spec_extra();
     x[key] = bad;
-    const std::string msg = error_of(config(x));
+    const std::string msg = error_of(x);
     EXPECT_NE(msg.find("materials.powder." + key), std::string::npos) << key << ": " << msg;
     EXPECT_NE(msg.find(range), std::string::npos) << key << ": " << msg;
   }
   {
     auto x = spec_extra();
     x["b1"] = "steep";
-    EXPECT_NE(error_of(config(x)).find("expected a number"), std::string::npos);
+    EXPECT_NE(error_of(x).find("expected a number"), std::string::npos);
   }
   {
     auto x = spec_extra();
     x["reference_density"] = 1.0;  // below the bulk density 1.58
-    const std::string msg = error_of(config(x));
+    const std::string msg = error_of(x);
     EXPECT_NE(msg.find("materials.powder.reference_density"), std::string::npos) << msg;
   }
   {
     auto x = spec_extra();
     x["b2"] = 1.0;  // larger than s1(eta_0) s2 = 0.081 MPa: the cap would not close the DP cone
-    const std::string msg = error_of(config(x));
+    const std::string msg = error_of(x);
     EXPECT_NE(msg.find("materials.powder.b2"), std::string::npos) << msg;
   }
   {
-    const std::string msg = error_of(config(spec_extra(), 0.1, 0.5));
+    const std::string msg = error_of(spec_extra(), 0.1, 0.5);
     EXPECT_NE(msg.find("materials.powder.nu"), std::string::npos) << msg;
   }
 }

@@ -345,13 +345,13 @@ TEST(RegionsConfig, ParsesAndResolves) {
   ASSERT_TRUE(r.groups[1].select);
   EXPECT_TRUE(r.groups[1].select->box);
   // Resolved: defaults filled in, and it parses back to the same resolved case.
-  EXPECT_EQ(c.resolved["groups"][1]["track"], json::array());
-  EXPECT_EQ(c.resolved["groups"][1]["select"]["groups"], json::array({"low"}));
-  EXPECT_EQ(parse_case(c.resolved).resolved, c.resolved);
+  EXPECT_EQ(resolved_case(c)["groups"][1]["track"], json::array());
+  EXPECT_EQ(resolved_case(c)["groups"][1]["select"]["groups"], json::array({"low"}));
+  EXPECT_EQ(resolved_case(parse_case(resolved_case(c))), resolved_case(c));
   // No sections: no regions config and nothing added to the resolved case.
   const CaseConfig plain = parse_case(block_case("plane_strain", {0, 0, 10, 5}, 1.0));
   EXPECT_FALSE(plain.regions);
-  EXPECT_FALSE(plain.resolved.contains("regions"));
+  EXPECT_FALSE(resolved_case(plain).contains("regions"));
 }
 
 TEST(RegionsConfig, ErrorsNameTheJsonPath) {

@@ -175,9 +175,9 @@ TEST(ReportSpec, DefaultsAndErrors) {
 // The case parser keeps the section as given and echoes it into the resolved case.
 TEST(ReportSpec, KeptByTheCaseParser) {
   const CaseConfig c = parse_case(punch_case());
-  EXPECT_EQ(c.report, punch_case()["report"]);
-  EXPECT_EQ(c.resolved["report"], punch_case()["report"]);
-  EXPECT_NO_THROW(parse_report_spec(c.report));
+  EXPECT_EQ(report_section(c), punch_case()["report"]);
+  EXPECT_EQ(resolved_case(c)["report"], punch_case()["report"]);
+  EXPECT_NO_THROW(parse_report_spec(report_section(c)));
 }
 
 // ---------------------------------------------------------------- reports

@@ -183,7 +183,7 @@ TEST(Validation, matpoint_cap) {
     const int n = 400;
     c.legs.push_back(strain_leg(n, Voigt(0, n * oedometric_step(kRho0, kRhoEnd, n), 0, 0), "compaction"));
     const auto mat = make_material(c.material);
-    const auto prm = powder::parse_powder_parameters(c.material, false);
+    const auto prm = powder::parse_powder_parameters(c.material);
     const auto rows = run_material_point(*mat, c);
     write_material_point_csv((out / "oedometer_E0.1.csv").string(), *mat, rows);
     double max_util = 0;
@@ -204,7 +204,7 @@ TEST(Validation, matpoint_cap) {
   // 2. Compaction on the cap with the stiffness of a compact. ------------------------------
   const MaterialConfig cfg = parse_material_config(material_json(kECompact), "material");
   const auto mat = make_material(cfg);
-  const auto prm = powder::parse_powder_parameters(cfg, false);
+  const auto prm = powder::parse_powder_parameters(cfg);
   const double c_end = std::log(kRhoEnd / kRho0);
   // RK4 with 2e5 steps: its own error (O(h^4) away from the elastic-plastic switch, O(h) once
   // at the switch, h = 4e-6) is far below the first-order error of the increments checked.

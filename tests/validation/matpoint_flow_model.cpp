@@ -13,6 +13,7 @@
 #include "validation_support.hpp"
 
 #include "pfem/analysis/material_point.hpp"
+#include "pfem/io/case.hpp"
 #include "pfem/material/powder_flow.hpp"
 #include "pfem/material/powder_surfaces.hpp"
 
@@ -36,16 +37,11 @@ namespace {
 // modest strain (with kappa = 0.083 MPa the elastic approach alone would need a volumetric strain
 // ~ |p_tip| / kappa ~ 1.4). The cap-zone stresses do not depend on E (A.52, A.56).
 MaterialConfig powder_config(double E) {
-  MaterialConfig c;
-  c.name = "powder";
-  c.json_path = "materials.powder";
-  c.type = "powder_flow";
-  c.E = E;
-  c.nu = 0.3;
-  c.density = 1.58 * units::g_per_cm3;
-  c.extra = {{"reference_density", 2.65}, {"b1", 2.2},  {"b2", 1e-5},   {"s1_coefficient", 0.0075},
-             {"s1_exponent", 5.2},        {"s2", 1.0},  {"gamma", 0.9}, {"xi", 0.9}};
-  return c;
+  const nlohmann::json j = {{"type", "powder_flow"}, {"E", E}, {"nu", 0.3}, {"density", 1.58},
+                           {"reference_density", 2.65}, {"b1", 2.2},  {"b2", 1e-5},
+                           {"s1_coefficient", 0.0075}, {"s1_exponent", 5.2}, {"s2", 1.0},
+                           {"gamma", 0.9}, {"xi", 0.9}};
+  return parse_material_config(j, "materials.powder");
 }
 
 int zone_of(const StateVec& s) { return static_cast<int>(std::lround(s[kInternalOffset + fs::zone])); }

@@ -6,16 +6,6 @@
 
 namespace pfem {
 
-double norton_hoff_mu(const FrictionConfig& f, double speed, double eta, double* dmu_dspeed) {
-  // nu: bounded growth with sliding speed (fig. 3.13); kappa: decreasing with density (fig. 3.14).
-  const double e = std::exp(-speed / f.velocity_scale);
-  const double nu = f.mu_static + (f.mu_dynamic - f.mu_static) * (1 - e);
-  const double kappa =
-      1.0 / (1.0 + f.density_sensitivity * std::max(eta - f.reference_relative_density, 0.0));
-  if (dmu_dspeed) *dmu_dspeed = (f.mu_dynamic - f.mu_static) * e / f.velocity_scale * kappa;
-  return nu * kappa;
-}
-
 InterfaceResponse interface_response(const InterfaceElement& el, const ContactPairConfig& pair,
                                      const Vec6& du, double dt, double sigma_t_n,
                                      double relative_density, ContactMode* mode, bool freeze,
@@ -42,42 +32,26 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
     const double KN = pair.normal_penalty;
     r.sigma_n = KN * r.eps_n;
     Vec6 dsigma_t = Vec6::Zero();  // d sigma_T / d du
-    const FrictionConfig& fr = pair.friction;
-    if (fr.law == "coulomb") {
-      const double trial = sigma_t_n + pair.tangent_penalty * eps_t;
-      const double limit = fr.mu * std::max(0.0, -r.sigma_n);
-      chosen = std::abs(trial) <= limit ? ContactMode::kStick
-               : trial > 0              ? ContactMode::kSlipPlus
-                                        : ContactMode::kSlipMinus;
-      if (frozen && *mode != ContactMode::kOpen) chosen = *mode;
-      if (chosen == ContactMode::kStick) {
-        r.sigma_t = trial;  // stick (Cuadro 3.5)
-        dsigma_t = pair.tangent_penalty * bT;
-      } else {
-        // slip: opposes the sliding (Cuadro 3.6)
-        const double s = chosen == ContactMode::kSlipPlus ? 1.0 : -1.0;
-        r.sigma_t = s * limit;
-        dsigma_t = r.sigma_n < 0 ? Vec6(-s * fr.mu * KN * bN) : Vec6::Zero();
-        r.sliding = true;
-        r.symmetric = false;
-      }
-    } else if (fr.law == "norton_hoff") {
-      // P_T = -mu(v, eta) sign(v_T)|v_T|^alpha <P_N> with a regularised sign near v = 0.
-      const double v = r.slip / dt;
-      const double vr = fr.velocity_regularisation;
-      const double q = v * v + vr * vr;
-      const double g = v * std::pow(q, 0.5 * (fr.exponent - 1));  // ~ sign(v)|v|^alpha
-      const double dg_dv =
-          std::pow(q, 0.5 * (fr.exponent - 1)) * (1 + (fr.exponent - 1) * v * v / q);
-      double dmu = 0;
-      const double mu = norton_hoff_mu(fr, std::abs(v), relative_density, &dmu);
-      const double pn = -r.sigma_n;
-      r.sigma_t = mu * g * pn;
-      const double dv = 2 * el.hc / dt;  // dv/d(eps_t)
-      const double dsig_dv = (dmu * (v >= 0 ? 1.0 : -1.0) * g + mu * dg_dv) * pn;
-      dsigma_t = dsig_dv * dv * bT - mu * g * KN * bN;
-      r.sliding = true;
-      r.symmetric = false;
+    if (pair.friction.model) {
+      FrictionPoint point;
+      point.sigma_n = r.sigma_n;
+      point.normal_penalty = KN;
+      point.tangent_penalty = pair.tangent_penalty;
+      point.eps_t = eps_t;
+      point.sigma_t_n = sigma_t_n;
+      point.slip = r.slip;
+      point.dt = dt;
+      point.hc = el.hc;
+      point.relative_density = relative_density;
+      point.bN = &bN;
+      point.bT = &bT;
+      point.frozen = frozen ? mode : nullptr;
+      const FrictionResponse f = pair.friction.model->respond(point);
+      chosen = f.mode;
+      r.sigma_t = f.sigma_t;
+      dsigma_t = f.dsigma_t;
+      r.sliding = f.sliding;
+      r.symmetric = f.symmetric;
     }
     r.force = el.weight * (r.sigma_n * bN + 2 * r.sigma_t * bT);
     r.tangent = el.weight * (KN * bN * bN.transpose() + 2 * bT * dsigma_t.transpose());

@@ -8,6 +8,7 @@
 // Stresses: sigma_N = K_N eps_N when eps_N < 0 (else 0); friction per law. Nodal forces
 // f = w (sigma_N b_N + 2 sigma_T b_T) with w the virtual element volume; dof order p, q1, q2.
 #pragma once
+#include "pfem/contact/friction_law.hpp"
 #include "pfem/contact/interface_mesh.hpp"
 
 namespace pfem {
@@ -24,11 +25,6 @@ struct InterfaceResponse {
   bool symmetric = true;
 };
 
-// State of an interface element in one Newton iteration: open, or closed and sticking (also
-// "closed" for the other friction laws), or closed and slipping with the friction stress at
-// +limit / -limit (Coulomb).
-enum class ContactMode : int8_t { kUnset = 0, kOpen = 1, kStick = 2, kSlipPlus = 3, kSlipMinus = 4 };
-
 // du: increments of p, q1, q2. sigma_t_n: tangential stress carried from t_n (Coulomb stick
 // memory). relative_density: eta of the powder at the contact (Norton-Hoff kappa(eta)).
 // mode (optional): without freeze, or while unset, it receives the state the element's laws
@@ -40,9 +36,6 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
                                      const Vec6& du, double dt, double sigma_t_n,
                                      double relative_density, ContactMode* mode = nullptr,
                                      bool freeze = false, double* frozen_force = nullptr);
-
-// Norton-Hoff friction coefficient mu(v, eta) = nu(|v|) kappa(eta) and d mu / d|v|.
-double norton_hoff_mu(const FrictionConfig& f, double speed, double eta, double* dmu_dspeed);
 
 // Inelastic landing of free particles (dynamic runs, after the velocity update of a converged
 // increment). A penalty contact that closes within one increment stops the particle in that

@@ -8,7 +8,7 @@
 // boundary segment (build_contact_interface, second pass).
 #pragma once
 #include "pfem/common/types.hpp"
-#include "pfem/io/case.hpp"
+#include "pfem/config/model_config.hpp"
 
 #include <vector>
 

@@ -2,6 +2,7 @@
 
 #include "pfem/analysis/regions.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
+#include "pfem/io/case.hpp"
 #include "pfem/io/png_snapshot.hpp"
 #include "pfem/io/vtk_writer.hpp"
 #include "pfem/model/model.hpp"
@@ -99,7 +100,7 @@ class RunWriter {
     for (const char* sub : {"vtu", "png"})
       if (fs::exists(dir_ / sub))
         for (auto& entry : fs::directory_iterator(dir_ / sub)) fs::remove(entry.path());
-    write_text_atomic(dir_ / "case.resolved.json", config.resolved.dump(2) + "\n");
+    write_text_atomic(dir_ / "case.resolved.json", resolved_case(config).dump(2) + "\n");
     pvd_ = std::make_unique<PvdCollection>((dir_ / "run.pvd").string());
     history_.open(dir_ / "history.csv");
     if (!history_) throw std::runtime_error("cannot write " + (dir_ / "history.csv").string());

@@ -1,2 +1,2 @@
-target_sources(pfem PRIVATE case.cpp json_reader.cpp vtk_writer.cpp png_snapshot.cpp curve_plot.cpp sweep.cpp
+target_sources(pfem PRIVATE case.cpp parameter_block.cpp json_reader.cpp vtk_writer.cpp png_snapshot.cpp curve_plot.cpp sweep.cpp
   regions_config.cpp)

@@ -6,7 +6,10 @@
 // (material names, body names, end_time) are known when they are needed.
 #include "pfem/io/case.hpp"
 
+#include "pfem/contact/friction_registry.hpp"
 #include "pfem/io/json_reader.hpp"
+#include "pfem/io/parameter_block.hpp"
+#include "pfem/material/material_registry.hpp"
 #include "pfem/io/regions_config.hpp"
 
 #include <algorithm>
@@ -17,18 +20,6 @@
 #include <set>
 
 namespace pfem {
-
-std::vector<double> TimeTable::at(double time) const {
-  if (t.empty()) return {};
-  if (time <= t.front()) return values.front();
-  if (time >= t.back()) return values.back();
-  const size_t k = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), time) - t.begin());
-  // t[k-1] <= time < t[k]
-  const double w = (time - t[k - 1]) / (t[k] - t[k - 1]);
-  std::vector<double> out(values[k].size());
-  for (size_t c = 0; c < out.size(); ++c) out[c] = (1 - w) * values[k - 1][c] + w * values[k][c];
-  return out;
-}
 
 namespace {
 
@@ -202,26 +193,6 @@ struct Context {
 
 }  // namespace
 
-double TimeConfig::dt_at(double time) const {
-  double d = dt;
-  // A stage starts where its start time is reached (to round-off of the accumulated steps).
-  for (const auto& [start, step] : dt_stages)
-    if (time >= start - 1e-9 * step) d = step;
-  return d;
-}
-
-double TimeConfig::next_stage_after(double time) const {
-  for (const auto& [start, step] : dt_stages)
-    if (start > time + 1e-9 * step) return start;
-  return std::numeric_limits<double>::infinity();
-}
-
-double TimeConfig::min_stage_dt() const {
-  double d = dt;
-  for (const auto& [start, step] : dt_stages) d = std::min(d, step);
-  return d;
-}
-
 namespace {
 
 void parse_analysis(Node n, CaseConfig& c) {
@@ -233,7 +204,7 @@ void parse_analysis(Node n, CaseConfig& c) {
 }
 
 void parse_time(Node n, TimeConfig& t) {
-  t.scheme = n.choice_or("scheme", "quasi_static", {"quasi_static", "newmark", "bossak"});
+  t.scheme = n.enum_or("scheme", TimeScheme::QuasiStatic);
   if (n.given("dt") && n.need("dt").is_array()) {
     // Stages [[t_start, dt], ...]: the first starts at 0; each dt > 0.
     const TimeTable table = as_table(n.need("dt"), n.at("dt"), 1, "dt");
@@ -260,13 +231,13 @@ void parse_time(Node n, TimeConfig& t) {
   bossak.finish();
 
   // Bossak's consistent Newmark parameters unless given explicitly.
-  const double a = t.scheme == "bossak" ? t.bossak_alpha : 0.0;
+  const double a = t.scheme == TimeScheme::Bossak ? t.bossak_alpha : 0.0;
   Node newmark = n.child("newmark");
   t.newmark_beta = newmark.number_or("beta", 0.25 * (1 - a) * (1 - a), interval(0, 0.5, true, false));
   t.newmark_gamma = newmark.number_or("gamma", 0.5 - a, interval(0.5, 1, false, false));
   newmark.finish();
 
-  t.predictor = n.choice_or("predictor", "zero", {"zero", "previous", "newmark"});
+  t.predictor = n.enum_or("predictor", Predictor::Zero);
   Node rayleigh = n.child("rayleigh");
   t.rayleigh_mass = rayleigh.number_or("mass", 0, ge(0));
   t.rayleigh_stiffness = rayleigh.number_or("stiffness", 0, ge(0));
@@ -288,7 +259,7 @@ void parse_newton(Node n, NewtonConfig& s) {
   s.residual_tolerance = n.number_or("residual_tolerance", 1e-8, gt(0));
   s.displacement_tolerance = n.number_or("displacement_tolerance", 1e-8, gt(0));
   s.penetration_tolerance = n.number_or("penetration_tolerance", 1e-3, gt(0));
-  s.linear_solver = n.choice_or("linear_solver", "auto", {"auto", "cholmod", "umfpack"});
+  s.linear_solver = n.enum_or("linear_solver", LinearSolverPolicy::Auto);
   s.line_search = n.flag_or("line_search", false);
   s.contact_freeze_after =
       static_cast<int>(n.integer_or("contact_freeze_after", 0, 0, 100000));
@@ -311,7 +282,7 @@ void parse_remeshing(Node n, RemeshConfig& r, std::vector<std::string>& warnings
                        " <= 1 removes elements even from an undistorted particle lattice; "
                        "values of 1.2-1.4 are usual");
   r.every = static_cast<int>(n.integer_or("every", 1, 0, INT_MAX));
-  r.smoothing = n.choice_or("smoothing", "incremental", {"incremental", "total"});
+  r.smoothing = n.enum_or("smoothing", SmoothingMode::Incremental);
   r.keep_element_state = n.flag_or("keep_element_state", false);
   r.merge_distance = n.number_or("merge_distance", 0.0, ge(0));
   if (r.merge_distance > 0.5)
@@ -331,24 +302,24 @@ void parse_remeshing(Node n, RemeshConfig& r, std::vector<std::string>& warnings
   n.finish();
 }
 
-const std::vector<std::string> kMaterialTypes = {"linear_elastic", "powder_flow", "powder_cap"};
-
-// One material object (a "materials" entry; also the material of a material-point case).
+// One material object (a "materials" entry; also the material of a material-point case): its
+// model's parameters as the material registry declares them.
 MaterialConfig parse_material(Node& n, const std::string& name) {
   MaterialConfig m;
   m.name = name;
   m.json_path = n.path();
   m.type = n.text_or("type", "linear_elastic", false);
-  if (std::find(kMaterialTypes.begin(), kMaterialTypes.end(), m.type) == kMaterialTypes.end())
-    fail(n.at("type"), "unknown material type '" + m.type + "' (known: " + list(kMaterialTypes) +
-                           ")" + suggestion(m.type, kMaterialTypes));
-  m.E = n.number("E", gt(0));
-  m.nu = n.number("nu", interval(-1, 0.5, true, true));
-  m.density = n.number("density", gt(0)) * units::g_per_cm3;
-  if (m.type == "linear_elastic")
-    n.finish();
-  else
-    m.extra = n.leftovers();  // later models validate their own parameters
+  const MaterialModel* model = MaterialModels::find(m.type);
+  if (!model) {
+    const std::vector<std::string> known = MaterialModels::names();
+    fail(n.at("type"), "unknown material type '" + m.type + "' (known: " + list(known) + ")" +
+                           suggestion(m.type, known));
+  }
+  m.parameters = parse_parameters(n, model->parameters);
+  m.E = m.parameters.number("E");
+  m.nu = m.parameters.number("nu");
+  m.density = m.parameters.number("density");
+  n.finish();
   return m;
 }
 
@@ -457,7 +428,7 @@ void parse_geometry(Node n, GeometryConfig& g, const Context& ctx,
       g.spacing = n.opt_number("spacing", gt(0)).value_or(0.0);
     else
       g.spacing = n.number("spacing", gt(0));
-    g.fill = n.choice_or("fill", "regular", {"regular", "triangular", "jittered"});
+    g.fill = n.enum_or("fill", FillPattern::Regular);
     g.jitter = n.number_or("jitter", 0.2, interval(0, 0.5, false, true));
     g.seed = static_cast<unsigned>(n.integer_or("seed", 1, 0, UINT_MAX));
     g.boundary_nodes = n.flag_or("boundary_nodes", true);
@@ -474,6 +445,15 @@ void parse_geometry(Node n, GeometryConfig& g, const Context& ctx,
   n.finish();
 }
 
+// "duplicate body name 'x' (also bodies[k])" if `name` is already in `names`.
+void reject_duplicate(const std::vector<std::string>& names, const std::string& name,
+                      const std::string& at, const char* kind, const char* section) {
+  const auto dup = std::find(names.begin(), names.end(), name);
+  if (dup != names.end())
+    fail(at, std::string("duplicate ") + kind + " name '" + name + "' (also " + section + "[" +
+                 std::to_string(dup - names.begin()) + "])");
+}
+
 void parse_bodies(Node& root, CaseConfig& c, Context& ctx) {
   std::vector<std::string> material_names;
   for (const auto& m : c.materials) material_names.push_back(m.name);
@@ -481,10 +461,7 @@ void parse_bodies(Node& root, CaseConfig& c, Context& ctx) {
     BodyConfig b;
     b.json_path = n.path();
     b.name = n.text("name");
-    const auto dup = std::find(ctx.body_names.begin(), ctx.body_names.end(), b.name);
-    if (dup != ctx.body_names.end())
-      fail(n.at("name"), "duplicate body name '" + b.name + "' (also bodies[" +
-                             std::to_string(dup - ctx.body_names.begin()) + "])");
+    reject_duplicate(ctx.body_names, b.name, n.at("name"), "body", "bodies");
     b.material = n.text("material");
     const auto m = std::find(material_names.begin(), material_names.end(), b.material);
     if (m == material_names.end())
@@ -493,9 +470,7 @@ void parse_bodies(Node& root, CaseConfig& c, Context& ctx) {
     b.material_index = static_cast<int>(m - material_names.begin());
     parse_geometry(n.need_child("geometry"), b.geometry, ctx, c.warnings);
     b.initial_velocity = n.point_or("initial_velocity", Vec2::Zero());
-    b.formulation = n.choice_or("formulation", "standard", {"standard", "fbar"}) == "fbar"
-                        ? ElementFormulation::Fbar
-                        : ElementFormulation::Standard;
+    b.formulation = n.enum_or("formulation", ElementFormulation::Standard);
     n.finish();
     ctx.body_names.push_back(b.name);
     c.bodies.push_back(std::move(b));
@@ -505,16 +480,16 @@ void parse_bodies(Node& root, CaseConfig& c, Context& ctx) {
 // ---- tools
 
 void parse_tool_motion(Node n, ToolConfig& t) {
-  t.motion = n.choice_or("type", "fixed", {"fixed", "displacement", "velocity"});
-  if (t.motion == "fixed") {
+  t.motion = n.enum_or("type", ToolMotion::Fixed);
+  if (t.motion == ToolMotion::Fixed) {
     if (n.given("table")) fail(n.at("table"), "motion type 'fixed' takes no table");
     if (n.given("rotation"))
       fail(n.at("rotation"), "a 'fixed' tool does not move; use type 'displacement' with the "
                              "table [[0, 0, 0]] to rotate it in place");
   } else {
-    const std::string cols = t.motion == "displacement" ? "ux, uy" : "vx, vy";
+    const std::string cols = t.motion == ToolMotion::Displacement ? "ux, uy" : "vx, vy";
     if (!n.has("table"))
-      fail(n.at("table"), "required for motion type '" + t.motion + "' (rows [t, " + cols + "])");
+      fail(n.at("table"), "required for motion type '" + std::string(to_string(t.motion)) + "' (rows [t, " + cols + "])");
     t.table = as_table(n.need("table"), n.at("table"), 2, cols);
     n.echo("table", n.need("table"));
     if (n.has("rotation")) {
@@ -538,10 +513,7 @@ void parse_tools(Node& root, CaseConfig& c, Context& ctx) {
       fail(n.at("name"), "'" + t.name + "' is already the name of bodies[" +
                              std::to_string(body - ctx.body_names.begin()) +
                              "]; body and tool names must all be different");
-    const auto dup = std::find(ctx.tool_names.begin(), ctx.tool_names.end(), t.name);
-    if (dup != ctx.tool_names.end())
-      fail(n.at("name"), "duplicate tool name '" + t.name + "' (also tools[" +
-                             std::to_string(dup - ctx.tool_names.begin()) + "])");
+    reject_duplicate(ctx.tool_names, t.name, n.at("name"), "tool", "tools");
     t.closed = n.flag_or("closed", true);
     t.outline = as_outline(n.need("outline"), n.at("outline"), t.closed);
     if (t.closed) check_closed_outline(t.outline, n.at("outline"));
@@ -556,46 +528,29 @@ void parse_tools(Node& root, CaseConfig& c, Context& ctx) {
 
 // ---- contact
 
-const std::vector<std::string> kFrictionLaws = {"frictionless", "coulomb", "norton_hoff"};
-const std::vector<std::string> kCoulombKeys = {"mu"};
-const std::vector<std::string> kNortonHoffKeys = {
-    "mu_static", "mu_dynamic", "velocity_scale", "exponent", "velocity_regularisation",
-    "density_sensitivity", "reference_relative_density"};
-
 // `base` is the friction in effect when this object is absent (the contact defaults, or the
 // built-in law for the defaults themselves). Parameters not given keep base's values when the
-// law is the same; with another law they start from the built-in values, and the coefficients
-// (mu; mu_static, mu_dynamic) must be given.
+// law is the same; with another law they start from the law's defaults, and its required
+// parameters (the coefficients) must be given.
 FrictionConfig parse_friction(Node n, const FrictionConfig& base) {
-  const std::string law = n.choice_or("law", base.law, kFrictionLaws);
-  const bool inherit = law == base.law;
-  FrictionConfig f = inherit ? base : FrictionConfig{};
-  f.law = law;
+  const std::string law = n.choice_or("law", base.law, FrictionLaws::names());
+  const FrictionLawModel* model = FrictionLaws::find(law);
+  const bool inherit = law == base.law && !base.parameters.numbers.empty();
   // A parameter of another law is a likely mix-up of laws: say so before asking for this law's.
-  for (const auto& [other, keys] : {std::pair{std::string("coulomb"), &kCoulombKeys},
-                                    std::pair{std::string("norton_hoff"), &kNortonHoffKeys}})
-    if (other != law)
-      for (const std::string& key : *keys)
-        if (n.given(key))
-          fail(n.path(), "key '" + key + "' belongs to law '" + other + "' (the law here is '" +
-                             law + "')");
-  auto coefficient = [&](const std::string& key, double inherited) {
-    return inherit ? n.number_or(key, inherited, ge(0)) : n.number(key, ge(0));
-  };
-  if (law == "coulomb") {
-    f.mu = coefficient("mu", base.mu);
-  } else if (law == "norton_hoff") {
-    f.mu_static = coefficient("mu_static", base.mu_static);
-    f.mu_dynamic = coefficient("mu_dynamic", base.mu_dynamic);
-    f.velocity_scale = n.number_or("velocity_scale", f.velocity_scale, gt(0));
-    f.exponent = n.number_or("exponent", f.exponent, interval(0, 1, false, false));
-    f.velocity_regularisation =
-        n.number_or("velocity_regularisation", f.velocity_regularisation, gt(0));
-    f.density_sensitivity = n.number_or("density_sensitivity", f.density_sensitivity, ge(0));
-    f.reference_relative_density = n.number_or("reference_relative_density",
-                                               f.reference_relative_density,
-                                               interval(0, 1, false, false));
+  for (const FrictionLawModel& other : FrictionLaws::all()) {
+    if (other.name == law) continue;
+    for (const ParameterSpec& s : other.parameters) {
+      bool own = false;
+      for (const ParameterSpec& mine : model->parameters) own = own || mine.key == s.key;
+      if (!own && n.given(s.key))
+        fail(n.path(), "key '" + s.key + "' belongs to law '" + other.name +
+                           "' (the law here is '" + law + "')");
+    }
   }
+  FrictionConfig f;
+  f.law = law;
+  f.parameters = parse_parameters(n, model->parameters, inherit ? &base.parameters : nullptr);
+  f.model = model->make(f.parameters);
   n.finish();
   return f;
 }
@@ -748,12 +703,23 @@ void parse_rotation(Node n, BoundaryConditionConfig& bc, const TimeConfig& time)
   n.finish();
 }
 
+// Each object of the optional array `key`, read by `parse` into an item that records its JSON
+// path; unknown keys are rejected after `parse`.
+template <class T, class Parse>
+void parse_each(Node& root, const std::string& key, std::vector<T>& out, Parse&& parse) {
+  for (Node& n : root.items(key, false)) {
+    T item;
+    item.json_path = n.path();
+    parse(n, item);
+    n.finish();
+    out.push_back(std::move(item));
+  }
+}
+
 void parse_boundary_conditions(Node& root, CaseConfig& c, const Context& ctx) {
-  for (Node& n : root.items("boundary_conditions", false)) {
-    BoundaryConditionConfig bc;
-    bc.json_path = n.path();
+  parse_each(root, "boundary_conditions", c.bcs, [&](Node& n, BoundaryConditionConfig& bc) {
     bc.select = parse_selection(n, "select", ctx);
-    bc.type = n.choice_or("type", "fixed", {"fixed", "displacement", "velocity"});
+    bc.type = n.enum_or("type", BcType::Fixed);
     if (const json* comps = n.find("components")) {
       const std::string p = n.at("components");
       if (!comps->is_array() || comps->empty() || comps->size() > 2)
@@ -776,16 +742,16 @@ void parse_boundary_conditions(Node& root, CaseConfig& c, const Context& ctx) {
 
     const bool has_value = n.has("value"), has_table = n.has("table"), has_rot = n.has("rotation");
     if (has_rot) {
-      if (bc.type != "displacement") fail(n.at("rotation"), "only allowed with type 'displacement'");
+      if (bc.type != BcType::Displacement) fail(n.at("rotation"), "only allowed with type 'displacement'");
       if (ncomp != 2) fail(n.at("components"), "a rotation prescribes both components (x and y)");
       if (has_value || has_table) fail(n.path(), "'rotation' cannot be combined with 'value' or 'table'");
       parse_rotation(n.need_child("rotation"), bc, c.time);
-    } else if (bc.type == "fixed") {
+    } else if (bc.type == BcType::Fixed) {
       if (has_value || has_table) fail(n.at(has_value ? "value" : "table"), "type 'fixed' takes no value");
       bc.value.assign(ncomp, 0.0);
     } else {
       if (has_value == has_table)
-        fail(n.path(), "type '" + bc.type + "' needs exactly one of 'value' or 'table'");
+        fail(n.path(), "type '" + std::string(to_string(bc.type)) + "' needs exactly one of 'value' or 'table'");
       if (has_value) {
         bc.value = component_values(n.need("value"), n.at("value"), ncomp);
         n.echo("value", n.need("value"));
@@ -794,30 +760,24 @@ void parse_boundary_conditions(Node& root, CaseConfig& c, const Context& ctx) {
         n.echo("table", n.need("table"));
       }
     }
-    n.finish();
-    c.bcs.push_back(std::move(bc));
-  }
+  });
 }
 
 void parse_loads(Node& root, CaseConfig& c, const Context& ctx) {
-  for (Node& n : root.items("loads", false)) {
-    LoadConfig l;
-    l.json_path = n.path();
-    l.type = n.choice_or("type", "pressure", {"pressure", "traction", "point_force"});
+  parse_each(root, "loads", c.loads, [&](Node& n, LoadConfig& l) {
+    l.type = n.enum_or("type", LoadType::Pressure);
     l.select = parse_selection(n, "select", ctx);
     const json& v = n.need("value");
-    if (l.type == "pressure")
+    if (l.type == LoadType::Pressure)
       l.value = {as_number(v, n.at("value"))};
     else
-      l.value = as_numbers(v, n.at("value"), 2, "[x, y] for " + l.type);
+      l.value = as_numbers(v, n.at("value"), 2, "[x, y] for " + std::string(to_string(l.type)));
     n.echo("value", v);
     if (const json* ramp = n.find("ramp")) {
       l.table = as_table(*ramp, n.at("ramp"), 1, "factor");
       n.echo("ramp", *ramp);
     }
-    n.finish();
-    c.loads.push_back(std::move(l));
-  }
+  });
 }
 
 void parse_initial_conditions(Node& root, CaseConfig& c, const Context& ctx) {
@@ -926,10 +886,22 @@ CaseConfig parse_case(const nlohmann::json& j, const std::string& source_path) {
   });
   // `report` is read by `pfem report` (analysis/report.cpp); here it is only kept and echoed.
   // (`sweep` never gets here: io/sweep.cpp expands it into plain cases first.)
-  if (const json* report = root.find("report")) c.report = resolved["report"] = *report;
+  auto document = std::make_shared<CaseDocument>();
+  if (const json* report = root.find("report")) document->report = resolved["report"] = *report;
   root.finish();
-  c.resolved = std::move(resolved);
+  document->resolved = std::move(resolved);
+  c.document = std::move(document);
   return c;
+}
+
+const nlohmann::json& report_section(const CaseConfig& config) {
+  static const nlohmann::json none;
+  return config.document ? config.document->report : none;
+}
+
+const nlohmann::json& resolved_case(const CaseConfig& config) {
+  static const nlohmann::json none;
+  return config.document ? config.document->resolved : none;
 }
 
 MaterialConfig parse_material_config(const nlohmann::json& j, const std::string& json_path) {

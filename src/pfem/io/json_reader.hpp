@@ -8,6 +8,7 @@
 // known key. Every failure is an InputError "<path>: <message>".
 #pragma once
 #include "pfem/common/types.hpp"
+#include "pfem/config/enum_names.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -132,6 +133,15 @@ class Node {
   std::string choice(const std::string& key, const std::vector<std::string>& options);
   std::string choice_or(const std::string& key, const std::string& def,
                         const std::vector<std::string>& options);
+  // A choice read into an option enum through its names (config/enum_names.hpp).
+  template <class E>
+  E enum_or(const std::string& key, E def) {
+    const auto& table = enum_table(def);
+    const std::string name = choice_or(key, name_of(def, table), names_of(table));
+    for (const auto& entry : table)
+      if (name == entry.name) return entry.value;
+    return def;
+  }
 
   // ---- small arrays
   Vec2 point(const std::string& key);

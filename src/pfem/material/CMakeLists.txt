@@ -1,3 +1,5 @@
-target_sources(pfem PRIVATE linear_elastic.cpp)
-target_sources(pfem PRIVATE powder_flow.cpp powder_cap.cpp)
-target_sources(pfem PRIVATE powder_surfaces.cpp)
+target_sources(pfem PRIVATE material_registry.cpp powder_surfaces.cpp)
+# Material models: one file each, <name>.cpp, defining `MaterialModel <name>_material()`
+# (material_registry.hpp). A new model is a new file and its name here.
+pfem_registry(material_models.inc MaterialModel "" _material PFEM_MATERIAL_MODELS
+  linear_elastic powder_flow powder_cap)

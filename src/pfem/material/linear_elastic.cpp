@@ -1,9 +1,8 @@
 #include "pfem/material/linear_elastic.hpp"
-#include "pfem/material/powder_cap.hpp"
-#include "pfem/material/powder_flow.hpp"
+
+#include "pfem/material/material_registry.hpp"
 
 #include <Eigen/LU>
-#include <fmt/format.h>
 
 namespace pfem {
 
@@ -36,20 +35,11 @@ double LinearElastic::strain_energy_density(const StateVec& state) const {
   return 0.5 * s.dot(compliance_ * s);
 }
 
-std::unique_ptr<Material> make_material(const MaterialConfig& config) {
-  std::unique_ptr<Material> m;
-  if (config.type == "linear_elastic")
-    m = std::make_unique<LinearElastic>(config.E, config.nu, config.density);
-  else if (config.type == "powder_flow")
-    m = make_powder_flow(config);
-  else if (config.type == "powder_cap")
-    m = make_powder_cap(config);
-  else
-    throw InputError(fmt::format("materials.{}.type: unknown material type '{}'", config.name,
-                                 config.type));
-  // Every body starts at its material's "density" unless an initial condition says otherwise.
-  if (m->initial_density <= 0) m->initial_density = config.density;
-  return m;
+MaterialModel linear_elastic_material() {
+  return {"linear_elastic", "isotropic linear elasticity (hypoelastic, objective update)",
+          elastic_parameters(), [](const MaterialConfig& c) -> std::unique_ptr<Material> {
+            return std::make_unique<LinearElastic>(c.E, c.nu, c.density);
+          }};
 }
 
 }  // namespace pfem

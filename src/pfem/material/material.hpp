@@ -1,7 +1,7 @@
 // The one material-point interface (DESIGN: strategies instead of class explosions).
 #pragma once
 #include "pfem/common/types.hpp"
-#include "pfem/io/case.hpp"
+#include "pfem/config/model_config.hpp"
 
 #include <memory>
 #include <string>
@@ -46,6 +46,8 @@ class Material {
   // Internal variables that are codes, not quantities (e.g. the active zone): the transfer
   // between meshes copies them (majority / dominant element) instead of averaging them.
   virtual std::vector<int> categorical_internals() const { return {}; }
+  // True when reference_density is a full (solid) density that no state should exceed (powders).
+  virtual bool has_full_density() const { return false; }
   double reference_density = 0;  // tonne/mm^3: rho_ref (eta = rho / rho_ref; full density of a powder)
   double initial_density = 0;    // tonne/mm^3: the case file's "density" (a powder's bulk density)
   // Elastic moduli used for estimates (critical time step, penalty scaling).

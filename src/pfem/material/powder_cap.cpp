@@ -59,6 +59,7 @@
 //   nearly elastic, so cutting back always ends in a step Newton can solve.
 #include "pfem/material/powder_cap.hpp"
 
+#include "pfem/material/material_registry.hpp"
 #include "pfem/material/powder_surfaces.hpp"
 
 #include <fmt/format.h>
@@ -102,18 +103,15 @@ struct Return2D {
   int iterations = 0;
 };
 
-class PowderCap final : public Material {
+class PowderCap final : public powder::PowderMaterial {
  public:
   PowderCap(const PowderParameters& prm, bool implex, double relaxation_time)
-      : P_(prm), implex_(implex), tau_(relaxation_time) {
+      : PowderMaterial(prm), P_(prm), implex_(implex), tau_(relaxation_time) {
     G_ = prm.shear_modulus();
     K_ = prm.bulk_modulus();
     C_ = powder::isotropic_tangent(K_, G_);
     h_ = 0.5 * prm.s2 * prm.s2;
     pa_ = (1 - prm.gamma) * prm.b2 / prm.b1;
-    reference_density = prm.reference_density;
-    young = prm.E;
-    poisson = prm.nu;
   }
   std::string type() const override { return "powder_cap"; }
   // The IMPL-EX tangent is isotropic (symmetric); the consistent one of the implicit return is not.
@@ -502,41 +500,28 @@ void PowderCap::update(const MaterialPointInput& in, MaterialPointOutput& out) c
 
 std::unique_ptr<Material> make_powder_cap(const MaterialConfig& config) {
   // Shared parameter set and validation (powder_surfaces): the same material block serves both
-  // powder models. regularisation = false: gamma is optional (default 0.9) and used here for the
-  // vertex potential; xi is accepted for compatibility with powder_flow and has no effect (the
-  // corner is returned to exactly).
-  const PowderParameters prm =
-      powder::parse_powder_parameters(config, false, {"integration", "relaxation_time"});
-  bool implex = false;
-  if (config.extra.is_object() && config.extra.contains("integration")) {
-    const auto& v = config.extra["integration"];
-    const std::string at = config.json_path + ".integration";
-    if (!v.is_string())
-      throw InputError(fmt::format("{}: expected \"implicit\" or \"implex\", got {}", at, v.dump()));
-    const std::string mode = v.get<std::string>();
-    if (mode == "implex")
-      implex = true;
-    else if (mode != "implicit")
-      throw InputError(
-          fmt::format("{}: unknown integration '{}' (allowed: implicit, implex)", at, mode));
-  }
-  double tau = 0;
-  if (config.extra.is_object() && config.extra.contains("relaxation_time")) {
-    const auto& v = config.extra["relaxation_time"];
-    const std::string at = config.json_path + ".relaxation_time";
-    if (!v.is_number() || !(v.get<double>() >= 0) || !std::isfinite(v.get<double>()))
-      throw InputError(fmt::format(
-          "{}: expected a number >= 0 (Duvaut-Lions relaxation time, s; 0 = rate independent), "
-          "got {}",
-          at, v.dump()));
-    tau = v.get<double>();
-    if (tau > 0 && implex)
-      throw InputError(fmt::format(
-          "{}: the viscous regularisation works on the implicit return; it cannot be combined "
-          "with \"integration\": \"implex\"",
-          at));
-  }
+  // powder models. gamma (default 0.9) is used here for the vertex potential; xi is accepted for
+  // compatibility with powder_flow and has no effect (the corner is returned to exactly).
+  const PowderParameters prm = powder::parse_powder_parameters(config);
+  const bool implex = config.parameters.text("integration") == "implex";
+  const double tau = config.parameters.number("relaxation_time");
+  if (tau > 0 && implex)
+    throw InputError(fmt::format(
+        "{}.relaxation_time: the viscous regularisation works on the implicit return; it cannot "
+        "be combined with \"integration\": \"implex\"",
+        config.json_path));
   return std::make_unique<PowderCap>(prm, implex, tau);
+}
+
+MaterialModel powder_cap_material() {
+  std::vector<ParameterSpec> specs = powder::powder_parameter_specs(false);
+  specs.push_back(choice("integration", "stress integration of the return mapping",
+                         {"implicit", "implex"}));
+  specs.push_back(with_default(
+      non_negative("relaxation_time", "s", "Duvaut-Lions relaxation time (0: rate independent)"),
+      0.0));
+  return {"powder_cap", "elastoplastic cap model of a compact (SPEC 6.3)", std::move(specs),
+          make_powder_cap};
 }
 
 }  // namespace pfem

@@ -3,6 +3,7 @@
 // docs/theory/flow-model.md; section numbers below (§n) refer to that note.
 #include "pfem/material/powder_flow.hpp"
 
+#include "pfem/material/material_registry.hpp"
 #include "pfem/material/powder_surfaces.hpp"
 
 #include <fmt/format.h>
@@ -22,14 +23,10 @@ namespace slot_ = powder::flow_slot;
 double& slot(StateVec& s, int k) { return s[kInternalOffset + k]; }
 double slot(const StateVec& s, int k) { return s[kInternalOffset + k]; }
 
-class PowderFlow final : public Material {
+class PowderFlow final : public powder::PowderMaterial {
  public:
   explicit PowderFlow(const PowderParameters& m)
-      : m_(m), kappa_(m.bulk_modulus()), mu_(m.shear_modulus()) {
-    reference_density = m.reference_density;
-    young = m.E;
-    poisson = m.nu;
-    }
+      : PowderMaterial(m), m_(m), kappa_(m.bulk_modulus()), mu_(m.shear_modulus()) {}
 
   std::string type() const override { return "powder_flow"; }
   // The IMPL-EX tangent is the isotropic pseudo-elastic C~ (Cuadro A.5): symmetric.
@@ -195,7 +192,13 @@ void PowderFlow::update(const MaterialPointInput& in, MaterialPointOutput& out) 
 }
 
 std::unique_ptr<Material> make_powder_flow(const MaterialConfig& config) {
-  return std::make_unique<PowderFlow>(powder::parse_powder_parameters(config, true));
+  return std::make_unique<PowderFlow>(powder::parse_powder_parameters(config));
+}
+
+MaterialModel powder_flow_material() {
+  return {"powder_flow",
+          "flow model of a loose powder: Drucker-Prager + elliptic cap, IMPL-EX (SPEC 6.2)",
+          powder::powder_parameter_specs(true), make_powder_flow};
 }
 
 }  // namespace pfem

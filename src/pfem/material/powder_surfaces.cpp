@@ -1,5 +1,7 @@
 #include "pfem/material/powder_surfaces.hpp"
 
+#include "pfem/material/material_registry.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -7,47 +9,24 @@
 
 namespace pfem::powder {
 
-namespace {
 
-using json = nlohmann::json;
-
-struct Range {
-  double lo, hi;
-  bool lo_open, hi_open;
-  bool contains(double v) const {
-    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  }
-  std::string text() const {
-    const auto num = [](double x) {
-      return std::isinf(x) ? std::string(x > 0 ? "inf" : "-inf") : fmt::format("{:g}", x);
-    };
-    return fmt::format("{}{}, {}{}", lo_open ? "(" : "[", num(lo), num(hi), hi_open ? ")" : "]");
-  }
-};
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-double read(const json& extra, const std::string& path, const std::string& key, const Range& r,
-            const char* meaning) {
-  const std::string at = path + "." + key;
-  const auto it = extra.find(key);
-  if (it == extra.end())
-    throw InputError(fmt::format("{}: required value is missing ({}; allowed range {})", at,
-                                 meaning, r.text()));
-  if (!it->is_number())
-    throw InputError(fmt::format("{}: expected a number, got {}", at, it->dump()));
-  const double v = it->get<double>();
-  if (!std::isfinite(v) || !r.contains(v))
-    throw InputError(fmt::format("{}: must be in {}, got {:g}", at, r.text(), v));
-  return v;
-}
-
-}  // namespace
-
-const std::vector<std::string>& powder_parameter_keys() {
-  static const std::vector<std::string> keys = {"reference_density", "b1", "b2", "s1_coefficient",
-                                                "s1_exponent", "s2", "gamma", "xi"};
-  return keys;
+std::vector<ParameterSpec> powder_parameter_specs(bool regularisation) {
+  std::vector<ParameterSpec> specs = elastic_parameters();
+  ParameterSpec full = positive("reference_density", "g/cm^3", "full (solid) density");
+  full.scale = units::g_per_cm3;
+  specs.push_back(full);
+  specs.push_back(positive("b1", "-", "Drucker-Prager friction slope tan(alpha)"));
+  specs.push_back(positive("b2", "MPa", "Drucker-Prager cohesion"));
+  specs.push_back(positive("s1_coefficient", "MPa", "s1 law coefficient"));
+  specs.push_back(positive("s1_exponent", "-", "s1 law exponent"));
+  specs.push_back(positive("s2", "-", "cap aspect ratio"));
+  ParameterSpec gamma = in_range("gamma", "-", "apex regularisation factor", 0, 1, true, false);
+  ParameterSpec xi = in_range("xi", "-", "DP-cap transition factor", 0, 1, false, false);
+  // Without the flow model's regularisation both keep their built-in 0.9 unless given.
+  if (!regularisation) gamma.default_value = xi.default_value = 0.9;
+  specs.push_back(gamma);
+  specs.push_back(xi);
+  return specs;
 }
 
 double PowderParameters::s1(double eta_bar) const {
@@ -65,44 +44,24 @@ double PowderParameters::eta_bar_of_s1(double s) const {
   return rho_gcc * units::g_per_cm3 / reference_density;
 }
 
-PowderParameters parse_powder_parameters(const MaterialConfig& c, bool regularisation,
-                                         const std::vector<std::string>& extra_keys) {
-  const json& x = c.extra.is_object() ? c.extra : json::object();
+PowderParameters parse_powder_parameters(const MaterialConfig& c) {
+  const ParameterValues& x = c.parameters;
   const std::string& path = c.json_path;
-  std::vector<std::string> known = powder_parameter_keys();
-  known.insert(known.end(), extra_keys.begin(), extra_keys.end());
-  for (const auto& item : x.items())
-    if (std::find(known.begin(), known.end(), item.key()) == known.end()) {
-      std::string list;
-      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-      throw InputError(fmt::format("{}.{}: unknown key for a '{}' material (known: E, nu, density, "
-                                   "type, {})",
-                                   path, item.key(), c.type, list));
-    }
-
   PowderParameters m;
   m.E = c.E;
   m.nu = c.nu;
   m.density = c.density;
-  if (!(m.nu < 0.5)) throw InputError(fmt::format("{}.nu: must be < 0.5, got {:g}", path, m.nu));
-  m.reference_density =
-      read(x, path, "reference_density", {0, kInf, true, true}, "full (solid) density, g/cm^3") *
-      units::g_per_cm3;
+  m.reference_density = x.number("reference_density");
   if (m.density > m.reference_density * (1 + 1e-12))
     throw InputError(fmt::format(
         "{}.reference_density: must be >= density (the full density bounds the initial one: "
         "eta_0 = density/reference_density <= 1), got {:g} < {:g} g/cm^3",
         path, m.reference_density / units::g_per_cm3, m.density / units::g_per_cm3));
-  m.b1 = read(x, path, "b1", {0, kInf, true, true}, "Drucker-Prager friction slope tan(alpha)");
-  m.b2 = read(x, path, "b2", {0, kInf, true, true}, "Drucker-Prager cohesion, MPa");
-  m.s1_coefficient =
-      read(x, path, "s1_coefficient", {0, kInf, true, true}, "s1 law coefficient, MPa");
-  m.s1_exponent = read(x, path, "s1_exponent", {0, kInf, true, true}, "s1 law exponent");
-  m.s2 = read(x, path, "s2", {0, kInf, true, true}, "cap aspect ratio");
-  if (regularisation || x.contains("gamma"))
-    m.gamma = read(x, path, "gamma", {0, 1, true, false}, "apex regularisation factor");
-  if (regularisation || x.contains("xi"))
-    m.xi = read(x, path, "xi", {0, 1, false, false}, "DP-cap transition factor");
+  using P = PowderParameters;
+  const std::pair<const char*, double P::*> surfaces[] = {
+      {"b1", &P::b1}, {"b2", &P::b2}, {"s1_coefficient", &P::s1_coefficient},
+      {"s1_exponent", &P::s1_exponent}, {"s2", &P::s2}, {"gamma", &P::gamma}, {"xi", &P::xi}};
+  for (const auto& [key, member] : surfaces) m.*member = x.number(key);
   // The cap must enclose the DP cohesion point (p = 0, q = b2); otherwise there is no DP-cap
   // intersection on the compressive side and the admissible region is not a DP cone closed by
   // a cap (docs/theory/flow-model.md §2).

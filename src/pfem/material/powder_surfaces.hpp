@@ -9,7 +9,8 @@
 // hold the tensor shear tau_xy; strains hold the ENGINEERING shear 2 e_xy (common/types.hpp).
 #pragma once
 #include "pfem/common/types.hpp"
-#include "pfem/io/case.hpp"
+#include "pfem/config/model_config.hpp"
+#include "pfem/material/material.hpp"
 
 #include <cmath>
 #include <string>
@@ -23,7 +24,7 @@ struct PowderParameters {
   // From MaterialConfig (already validated by the case parser).
   double E = 0, nu = 0;         // MPa, -
   double density = 0;           // initial bulk (apparent) density, tonne/mm^3
-  // From MaterialConfig::extra (validated here).
+  // The model's own parameters (powder_parameter_specs).
   double reference_density = 0; // rho_ref = full (solid) density, tonne/mm^3 (input g/cm^3)
   double b1 = 0;                // DP friction slope, b1 = tan(alpha) (A.9-A.10), > 0
   double b2 = 0;                // DP cohesion, MPa (q at p = 0), > 0
@@ -43,16 +44,26 @@ struct PowderParameters {
   double eta_bar_of_s1(double s1) const;
 };
 
-// Reads and validates the powder parameters of a material (E, nu and density from the config,
-// the rest from config.extra). Errors are InputError "<json_path>.<key>: ..." with the allowed
-// range. Keys of config.extra that are neither powder parameters nor in `extra_keys` are
-// rejected as unknown. `regularisation` = false makes gamma and xi optional-and-unused (the cap
-// model); for the flow model both are required.
-PowderParameters parse_powder_parameters(const MaterialConfig& config, bool regularisation = true,
-                                         const std::vector<std::string>& extra_keys = {});
+// The parameters both powder models declare (E, nu, density first). `regularisation` = true
+// (the flow model) makes gamma and xi required; the cap model takes 0.9 for both unless given.
+std::vector<ParameterSpec> powder_parameter_specs(bool regularisation);
 
-// The keys parse_powder_parameters understands (for documentation and error hints).
-const std::vector<std::string>& powder_parameter_keys();
+// The powder parameters of a validated material config, with the conditions between them
+// checked (reference_density >= density; the initial cap encloses the DP cohesion point).
+// Errors are InputError "<json_path>.<key>: ...".
+PowderParameters parse_powder_parameters(const MaterialConfig& config);
+
+// What both powder models share as Materials: the constants the engine reads, and the full
+// density as the bound of their density.
+class PowderMaterial : public Material {
+ public:
+  explicit PowderMaterial(const PowderParameters& p) {
+    reference_density = p.reference_density;
+    young = p.E;
+    poisson = p.nu;
+  }
+  bool has_full_density() const override { return true; }
+};
 
 // ---------------------------------------------------------------- Voigt helpers
 

@@ -3,7 +3,7 @@
 // number or identity (SPEC §2).
 #pragma once
 #include "pfem/common/types.hpp"
-#include "pfem/io/case.hpp"
+#include "pfem/config/case_config.hpp"
 #include "pfem/material/material.hpp"
 
 #include <memory>
@@ -45,7 +45,7 @@ struct Body {
 struct DirichletCondition {
   std::string json_path;
   std::vector<int32_t> particles;
-  std::string type;            // fixed | displacement | velocity
+  BcType type = BcType::Fixed;
   std::array<bool, 2> components;
   std::vector<double> value;   // per prescribed component
   TimeTable table;
@@ -55,7 +55,7 @@ struct DirichletCondition {
 
 struct SurfaceLoad {
   std::string json_path;
-  std::string type;            // pressure | traction | point_force
+  LoadType type = LoadType::Pressure;
   std::vector<uint8_t> selected;  // per particle flag (edges with both ends selected)
   std::vector<int32_t> particles;
   std::vector<double> value;
@@ -70,7 +70,7 @@ struct Tool {
   int32_t entity = -1;                            // contact-entity index (after the bodies)
   std::vector<int32_t> nodes;                     // global particle ids
   std::vector<std::array<int32_t, 2>> edges;
-  std::string motion = "fixed";                   // fixed | displacement | velocity
+  ToolMotion motion = ToolMotion::Fixed;
   TimeTable table;
   bool rotates = false;
   Vec2 rotation_center = Vec2::Zero();

@@ -853,11 +853,8 @@ std::vector<Vec2> generate_particles(const GeometryConfig& g, const std::string&
   const double s = g.spacing;
   if (!(s > 0) || !std::isfinite(s))
     throw InputError(json_path + ".spacing: must be > 0, got " + fmt_num(s));
-  const bool jittered = g.fill == "jittered";
-  const bool triangular = g.fill == "triangular";
-  if (!jittered && !triangular && g.fill != "regular")
-    throw InputError(json_path + ".fill: unknown fill '" + g.fill +
-                     "' (expected regular, triangular or jittered)");
+  const bool jittered = g.fill == FillPattern::Jittered;
+  const bool triangular = g.fill == FillPattern::Triangular;
   if (jittered && !(g.jitter >= 0 && g.jitter <= 0.5))
     throw InputError(json_path + ".jitter: must be in [0, 0.5], got " + fmt_num(g.jitter));
 

@@ -1,7 +1,7 @@
 // Filling a body's outline with particles (regular, triangular or jittered lattices, or a graded
 // spacing field), or reading them from a gmsh .msh file.
 #pragma once
-#include "pfem/io/case.hpp"
+#include "pfem/config/case_config.hpp"
 
 #include <string>
 #include <vector>

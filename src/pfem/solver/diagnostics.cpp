@@ -159,8 +159,8 @@ void warn_beyond_full_density(const Model& model, const std::vector<Triangle>& t
   for (std::size_t e = 0; e < triangles.size(); ++e) {
     const int32_t b = triangle_body[e];
     const Material& mat = *model.materials[model.bodies[b].material];
-    // An elastic body's reference density is its own density: any compression exceeds it.
-    if (mat.type() == "linear_elastic") continue;
+    // Only a powder's reference density is a bound (an elastic body's is its own density).
+    if (!mat.has_full_density()) continue;
     const double rho_ref = mat.reference_density;
     if (!(rho_ref > 0)) continue;
     const double eta = gauss_new[e][kDensityOffset] / rho_ref;

@@ -1,26 +1,19 @@
 #include "pfem/solver/implicit_integrator.hpp"
 
+#include "pfem/common/timing.hpp"
 #include "pfem/solver/diagnostics.hpp"
 #include "pfem/solver/newton_convergence.hpp"
 
 #include <fmt/format.h>
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 
 namespace pfem {
 
-namespace {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-}  // namespace
-
 NewmarkConstants newmark_constants(const TimeConfig& time) {
-  if (time.scheme == "newmark") return NewmarkConstants::newmark(time.newmark_beta, time.newmark_gamma);
-  if (time.scheme == "bossak") return NewmarkConstants::bossak(time.bossak_alpha);
+  if (time.scheme == TimeScheme::Newmark) return NewmarkConstants::newmark(time.newmark_beta, time.newmark_gamma);
+  if (time.scheme == TimeScheme::Bossak) return NewmarkConstants::bossak(time.bossak_alpha);
   return NewmarkConstants::quasi_static();
 }
 
@@ -51,9 +44,9 @@ void ImplicitIntegrator::predict(Increment& inc) const {
   for (std::size_t i = 0; i < P.size(); ++i)
     for (int c = 0; c < 2; ++c) {
       if (inc.dofs.eq[2 * i + c] < 0) continue;
-      if (predictor_ == "previous" && inc.last_dt > 0)
+      if (predictor_ == Predictor::Previous && inc.last_dt > 0)
         du[i][c] = (*inc.previous_increment)[i][c] * dt / inc.last_dt;
-      else if (predictor_ == "newmark" && scheme_.dynamic)
+      else if (predictor_ == Predictor::Newmark && scheme_.dynamic)
         du[i][c] = dt * P.v[i][c] + (0.5 - scheme_.beta) * dt * dt * P.a[i][c];
       else
         du[i][c] = 0;
@@ -127,7 +120,7 @@ StepReport NewtonLoop::run() {
   // of elements only (large local strains, a poor first tangent). Instead the first iteration is
   // linearised about the state at t_n: R_1 = R(0) - K(0) du_prescribed.
   du_prescribed_.assign(n_, Vec2::Zero());
-  if (o_.predictor_ == "zero")
+  if (o_.predictor_ == Predictor::Zero)
     for (std::size_t i = 0; i < n_; ++i)
       for (int c = 0; c < 2; ++c)
         if (inc_.motion.prescribed[i][c] && inc_.in_mesh[i] && du_[i][c] != 0) {

@@ -4,7 +4,7 @@
 // prescribed motion, a backtracking line search, frozen contact states, and the acceptance of a
 // stalled loop (newton.accept_residual).
 #pragma once
-#include "pfem/io/case.hpp"
+#include "pfem/config/solver_settings.hpp"
 #include "pfem/solver/assembler.hpp"
 #include "pfem/solver/newmark_constants.hpp"
 #include "pfem/solver/sparse_system.hpp"
@@ -31,7 +31,7 @@ class ImplicitIntegrator : public TimeIntegrator {
   void predict(Increment& inc) const;
 
   NewmarkConstants scheme_;
-  std::string predictor_;
+  Predictor predictor_ = Predictor::Zero;
   double rayleigh_mass_ = 0, rayleigh_stiffness_ = 0;
   NewtonConfig newton_;
   bool jaumann_ = false;

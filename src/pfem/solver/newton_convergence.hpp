@@ -1,7 +1,7 @@
 // When a Newton iterate stands (Cuadros 3.9/3.12/3.14): the residual or the correction is small
 // enough, the contact penetration has settled, and frozen contact states add little.
 #pragma once
-#include "pfem/io/case.hpp"
+#include "pfem/config/solver_settings.hpp"
 
 #include <cmath>
 

@@ -18,16 +18,22 @@ double integrate_table(const TimeTable& table, int col, double t0, double t1) {
 
 namespace {
 
-void prescribe_conditions(const Model& model, double t_n, double dt, PrescribedMotion& m) {
+// x0 rotated rigidly by `angle` (rad) about `center`.
+Vec2 rotated(const Vec2& x0, const Vec2& center, double angle) {
+  const Eigen::Rotation2D<double> R(angle);
+  return center + R * (x0 - center);
+}
+
+// t_new = t_n + dt, the end of the increment.
+void prescribe_conditions(const Model& model, double t_n, double dt, double t_new,
+                          PrescribedMotion& m) {
   const Particles& P = model.particles;
-  const double t_new = t_n + dt;
   for (const DirichletCondition& d : model.dirichlet) {
     for (int32_t i : d.particles) {
       Vec2 target = m.du[i];
       if (d.rotation) {
         const double th = d.table.empty() ? d.value.at(0) : d.table.at(t_new)[0];
-        const Eigen::Rotation2D<double> R(th);
-        target = d.center + R * (P.x0[i] - d.center) - P.x[i];
+        target = rotated(P.x0[i], d.center, th) - P.x[i];
       }
       int col = 0;
       for (int c = 0; c < 2; ++c) {
@@ -35,9 +41,9 @@ void prescribe_conditions(const Model& model, double t_n, double dt, PrescribedM
         m.prescribed[i][c] = 1;
         if (d.rotation) {
           m.du[i][c] = target[c];
-        } else if (d.type == "fixed") {
+        } else if (d.type == BcType::Fixed) {
           m.du[i][c] = 0;
-        } else if (d.type == "displacement") {
+        } else if (d.type == BcType::Displacement) {
           const double value = d.table.empty() ? d.value.at(col) : d.table.at(t_new)[col];
           m.du[i][c] = (P.x0[i][c] + value) - P.x[i][c];
         } else {  // velocity
@@ -50,21 +56,17 @@ void prescribe_conditions(const Model& model, double t_n, double dt, PrescribedM
   }
 }
 
-void prescribe_tools(const Model& model, double t_n, double dt, PrescribedMotion& m) {
+void prescribe_tools(const Model& model, double t_n, double t_new, PrescribedMotion& m) {
   const Particles& P = model.particles;
-  const double t_new = t_n + dt;
   for (const Tool& tool : model.tools) {
     for (int32_t i : tool.nodes) {
       Vec2 target = P.x0[i];
-      if (tool.rotates) {
-        const Eigen::Rotation2D<double> R(tool.rotation.at(t_new)[0]);
-        target = tool.rotation_center + R * (P.x0[i] - tool.rotation_center);
-      }
+      if (tool.rotates) target = rotated(P.x0[i], tool.rotation_center, tool.rotation.at(t_new)[0]);
       Vec2 step = target - P.x[i];
-      if (tool.motion == "displacement") {
+      if (tool.motion == ToolMotion::Displacement) {
         const auto u = tool.table.at(t_new);
         step += Vec2(u[0], u[1]);
-      } else if (tool.motion == "velocity") {
+      } else if (tool.motion == ToolMotion::Velocity) {
         // Translation so far is x - (rotated x0); add this step's integral of the velocity.
         Vec2 moved = P.x[i] - target;
         step += moved + Vec2(integrate_table(tool.table, 0, t_n, t_new),
@@ -83,8 +85,9 @@ PrescribedMotion prescribe_motion(const Model& model, double t_n, double dt) {
   PrescribedMotion m;
   m.du.assign(n, Vec2::Zero());
   m.prescribed.assign(n, {0, 0});
-  prescribe_conditions(model, t_n, dt, m);
-  prescribe_tools(model, t_n, dt, m);
+  const double t_new = t_n + dt;
+  prescribe_conditions(model, t_n, dt, t_new, m);
+  prescribe_tools(model, t_n, t_new, m);
   return m;
 }
 

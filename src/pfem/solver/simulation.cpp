@@ -1,5 +1,6 @@
 #include "pfem/solver/simulation.hpp"
 
+#include "pfem/common/timing.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
 #include "pfem/solver/external_forces.hpp"
 #include "pfem/solver/implicit_integrator.hpp"
@@ -8,16 +9,8 @@
 
 #include <fmt/format.h>
 
-#include <chrono>
 
 namespace pfem {
-
-namespace {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-}  // namespace
 
 Simulation::Simulation(const CaseConfig& config, Model model)
     : Simulation(SimulationSettings::from(config), std::move(model)) {}
@@ -220,8 +213,7 @@ void Simulation::commit_increment(Increment& inc) {
                      .weight;
   }
   smooth_to_nodes(triangles_, weights, gauss_new_, gauss_old_,
-                  settings_.remesh.smoothing == "total" ? SmoothingMode::Total
-                                                        : SmoothingMode::Incremental,
+                  settings_.remesh.smoothing,
                   model_.particles.state);
   gauss_old_.swap(gauss_new_);
   times_.transfer += seconds_since(t0);

@@ -5,7 +5,7 @@
 #pragma once
 #include "pfem/common/types.hpp"
 #include "pfem/contact/contact_state.hpp"
-#include "pfem/io/case.hpp"
+#include "pfem/config/case_config.hpp"
 #include "pfem/model/body_remesher.hpp"
 #include "pfem/model/model.hpp"
 #include "pfem/model/particle_merging.hpp"

@@ -153,7 +153,7 @@ bool LinearSolver::factorize_and_solve(const SparseMatrix& A, bool symmetric, co
     return true;
   }
   if (new_pattern) impl_->cholmod_analyzed = impl_->umfpack_analyzed = false;
-  const bool try_cholmod = policy_ == "cholmod" || (policy_ == "auto" && symmetric);
+  const bool try_cholmod = policy_ == LinearSolverPolicy::Cholmod || (policy_ == LinearSolverPolicy::Auto && symmetric);
   if (try_cholmod) {
     if (!impl_->cholmod_analyzed) {
       impl_->cholmod.analyzePattern(A);
@@ -167,7 +167,7 @@ bool LinearSolver::factorize_and_solve(const SparseMatrix& A, bool symmetric, co
         return true;
       }
     }
-    if (policy_ == "cholmod") {
+    if (policy_ == LinearSolverPolicy::Cholmod) {
       message_ = "CHOLMOD: matrix not positive definite (is every body constrained?)";
       return false;
     }

@@ -2,6 +2,7 @@
 // maps per element, and the sparse direct solvers (CHOLMOD for SPD, UMFPACK for non-symmetric).
 #pragma once
 #include "pfem/common/types.hpp"
+#include "pfem/config/solver_settings.hpp"
 
 #include <Eigen/SparseCore>
 
@@ -88,8 +89,7 @@ class LinearSolver {
  public:
   LinearSolver();
   ~LinearSolver();
-  // policy: "auto" | "cholmod" | "umfpack"
-  void set_policy(const std::string& policy) { policy_ = policy; }
+  void set_policy(LinearSolverPolicy policy) { policy_ = policy; }
   // Returns false (and sets message()) when the matrix is singular.
   bool factorize_and_solve(const SparseMatrix& A, bool symmetric, const VectorX& b, VectorX& x,
                            bool new_pattern);
@@ -99,7 +99,7 @@ class LinearSolver {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  std::string policy_ = "auto";
+  LinearSolverPolicy policy_ = LinearSolverPolicy::Auto;
   std::string message_;
   const char* last_backend_ = "";
 };

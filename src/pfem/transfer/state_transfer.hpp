@@ -2,12 +2,11 @@
 // Gauss points get it by interpolation and give back only the increment of each step.
 #pragma once
 #include "pfem/common/types.hpp"
+#include "pfem/config/solver_settings.hpp"
 
 #include <vector>
 
 namespace pfem {
-
-enum class SmoothingMode { Incremental, Total };
 
 // Per triangle, a bit mask over the StateVec components that hold codes (a material's
 // categorical_internals(), e.g. the active zone): they are copied, never averaged. Empty: none.
