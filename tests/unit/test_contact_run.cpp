@@ -750,13 +750,14 @@ TEST(ContactRun, NewtonConvergesQuadraticallyOnceTheContactSetIsFixed) {
     ASSERT_TRUE(reference.advance(0.05).converged);
   }
   const StepStart start = snapshot(sim);
-  const NewtonConfig keep = cfg.newton;
-  cfg.newton.residual_tolerance = 1e-300;
-  cfg.newton.displacement_tolerance = 1e-300;
+  NewtonConfig trial = cfg.newton;
+  trial.residual_tolerance = 1e-300;
+  trial.displacement_tolerance = 1e-300;
   std::vector<double> res, corr;  // relative residual and correction after m iterations
   bool converged = false;
   for (int m = 1; m <= 12 && !converged; ++m) {
-    cfg.newton.max_iterations = m;
+    trial.max_iterations = m;
+    sim.set_newton(trial);
     const StepReport r = sim.advance(0.2);
     converged = r.converged;  // only the round-off test can end it with these tolerances
     if (!converged) {
@@ -766,7 +767,7 @@ TEST(ContactRun, NewtonConvergesQuadraticallyOnceTheContactSetIsFixed) {
                   r.residual, r.displacement);
     }
   }
-  cfg.newton = keep;
+  sim.set_newton(cfg.newton);
   ASSERT_TRUE(converged);
   ASSERT_GE(res.size(), 3u);
   // The failed attempts changed nothing: the converged state equals the undisturbed run (which

@@ -25,8 +25,7 @@ Simulation::Simulation(const CaseConfig& config, Model model)
 Simulation::Simulation(const SimulationSettings& settings, Model model)
     : settings_(settings),
       model_(std::move(model)),
-      integrator_(std::make_unique<ImplicitIntegrator>(settings.time, settings.newton,
-                                                       settings.jaumann_rate)),
+      integrator_(make_integrator()),
       remesher_(settings.remesh) {
   const std::size_t n = model_.particles.size();
   previous_increment_.assign(n, Vec2::Zero());
@@ -48,6 +47,16 @@ Simulation::Simulation(const SimulationSettings& settings, Model model)
 }
 
 Simulation::~Simulation() = default;
+
+std::unique_ptr<TimeIntegrator> Simulation::make_integrator() const {
+  return std::make_unique<ImplicitIntegrator>(settings_.time, settings_.newton,
+                                              settings_.jaumann_rate);
+}
+
+void Simulation::set_newton(const NewtonConfig& newton) {
+  settings_.newton = newton;
+  integrator_ = make_integrator();
+}
 
 void Simulation::check_initial_geometry() const {
   // Contact partners that already overlap at t = 0 cannot be separated by the interface mesh:

@@ -94,6 +94,8 @@ class Simulation {
   const std::vector<std::string>& warnings() const { return warnings_.messages(); }
   // Force a remesh at the start of the next increment.
   void request_remesh() { mesh_current_ = false; }
+  // Newton settings for the next increments (e.g. a study of the iterations of one increment).
+  void set_newton(const NewtonConfig& newton);
 
  private:
   void remesh();
@@ -106,6 +108,8 @@ class Simulation {
   void move_particles(Increment& inc);
   // Errors of the case that show only on the first mesh (overlapping partners, loads on no edge).
   void check_initial_geometry() const;
+  // The time integrator the settings name.
+  std::unique_ptr<TimeIntegrator> make_integrator() const;
 
   SimulationSettings settings_;
   Model model_;
