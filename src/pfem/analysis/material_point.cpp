@@ -189,6 +189,234 @@ std::string leg_label(const MaterialPointCase& c, size_t i) {
   return c.legs[i].name.empty() ? base : base + " ('" + c.legs[i].name + "')";
 }
 
+// ---------------------------------------------------------------- the driven path
+
+// Row 0: the initial state (initial stress and density, then the material's own initialisation).
+MaterialPointRow initial_row(const Material& material, const MaterialPointCase& c) {
+  MaterialPointRow row;
+  row.state.setZero();
+  row.state.segment<4>(kStressOffset) = c.initial_stress;
+  row.state[kDensityOffset] = c.initial_density > 0 ? c.initial_density : c.material.density;
+  material.initialise_state(row.state);
+  row.stress = stress_of(row.state);
+  row.density = row.state[kDensityOffset];
+  set_invariants(row);
+  return row;
+}
+
+// One increment of a leg: Newton on the stress-controlled components, sigma_free(de) = target,
+// for the entries of the step strain de that they leave free (the others are prescribed).
+class MixedControlNewton {
+ public:
+  MixedControlNewton(const Material& material, const MaterialPointCase& c, size_t leg, int k,
+                     double time, double dt, const std::vector<int>& free,
+                     const Eigen::VectorXd& target, const StateVec& state_n)
+      : material_(material), c_(c), leg_(leg), k_(k), time_(time), dt_(dt), free_(free),
+        nf_(static_cast<int>(free.size())), target_(target), state_n_(state_n) {}
+
+  // Iterates from the guess de, which holds the solution afterwards; returns the iterations.
+  int solve(Voigt& de);
+  const Evaluation& evaluation() const { return ev_; }
+
+ private:
+  Eigen::VectorXd residual(const Evaluation& e) const;
+  bool converged(const Eigen::VectorXd& res, const Evaluation& e) const;
+  static bool finite(const Evaluation& e) { return e.sigma.allFinite(); }
+  NumericalFailure not_converged() const;
+  Eigen::MatrixXd jacobian() const;
+  bool at_round_off_floor(const Eigen::VectorXd& step) const;
+  void backtrack(const Eigen::VectorXd& step);
+
+  const Material& material_;
+  const MaterialPointCase& c_;
+  const size_t leg_;
+  const int k_;
+  const double time_, dt_;  // time at the increment's start, step
+  const std::vector<int>& free_;
+  const int nf_;
+  const Eigen::VectorXd& target_;
+  const StateVec& state_n_;
+  Voigt de_;
+  Evaluation ev_;        // at de_
+  Eigen::VectorXd r_;    // residual at de_
+  bool use_fd_ = false;  // differenced Jacobians instead of the material tangent
+};
+
+int MixedControlNewton::solve(Voigt& de) {
+  de_ = de;
+  evaluate(material_, de_, state_n_, dt_, ev_);
+  if (!finite(ev_))
+    throw NumericalFailure(fmt::format("{}, increment {} (t = {:.6g} s): the material "
+                                       "returned a non-finite stress",
+                                       leg_label(c_, leg_), k_, time_ + dt_));
+  r_ = residual(ev_);
+  int it = 0;
+  while (!converged(r_, ev_)) {
+    if (it >= c_.max_iterations) throw not_converged();
+    ++it;
+    const Eigen::MatrixXd Jac = jacobian();
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(Jac);
+    if (!lu.isInvertible() || !Jac.allFinite()) {
+      if (!use_fd_) {
+        use_fd_ = true;
+        continue;
+      }
+      throw NumericalFailure(fmt::format(
+          "{}, increment {} (t = {:.6g} s): singular tangent for the stress-controlled "
+          "components (the material cannot carry the prescribed stress: limit state?)",
+          leg_label(c_, leg_), k_, time_ + dt_));
+    }
+    const Eigen::VectorXd step = -lu.solve(r_);
+    if (at_round_off_floor(step)) break;
+    backtrack(step);
+  }
+  de = de_;
+  return it;
+}
+
+Eigen::VectorXd MixedControlNewton::residual(const Evaluation& e) const {
+  Eigen::VectorXd res(nf_);
+  for (int a = 0; a < nf_; ++a) res[a] = e.sigma[free_[a]] - target_[a];
+  return res;
+}
+
+// Convergence on the stress residual relative to the stress level of the step (the floor keeps
+// a stress-free step, e.g. unloading to zero, from demanding 0 exactly).
+bool MixedControlNewton::converged(const Eigen::VectorXd& res, const Evaluation& e) const {
+  double scale = std::max({e.sigma.cwiseAbs().maxCoeff(), stress_of(state_n_).cwiseAbs().maxCoeff(),
+                           nf_ ? target_.cwiseAbs().maxCoeff() : 0.0});
+  scale = std::max(scale, 1e-12 * std::max(material_.young, 1.0));
+  return res.size() == 0 || res.cwiseAbs().maxCoeff() <= c_.stress_tolerance * scale;
+}
+
+NumericalFailure MixedControlNewton::not_converged() const {
+  std::string comps;
+  for (int a = 0; a < nf_; ++a)
+    comps += fmt::format("{}s{} = {:.6g} (target {:.6g})", a ? ", " : "", kComponent[free_[a]],
+                         ev_.sigma[free_[a]], target_[a]);
+  return NumericalFailure(fmt::format(
+      "{}, increment {} (t = {:.6g} s): the stress-controlled components did not "
+      "converge in {} iterations (residual {:.3e} MPa; {}); try more increments or a "
+      "larger solver.max_iterations",
+      leg_label(c_, leg_), k_, time_ + dt_, c_.max_iterations, r_.cwiseAbs().maxCoeff(), comps));
+}
+
+// Jacobian of the stress-controlled components: from the material tangent (exact for a
+// consistent tangent) or, once that has failed to reduce the residual, by forward differences
+// of the driver's own sigma(de) (for models whose tangent is only approximate, e.g. IMPL-EX or
+// a tangent of a neighbouring zone).
+Eigen::MatrixXd MixedControlNewton::jacobian() const {
+  Eigen::MatrixXd Jac(nf_, nf_);
+  if (!use_fd_) {
+    for (int a = 0; a < nf_; ++a)
+      for (int b = 0; b < nf_; ++b) Jac(a, b) = ev_.dsigma(free_[a], free_[b]);
+  } else {
+    double typical = 1e-8;
+    for (int i = 0; i < 4; ++i) typical = std::max(typical, std::fabs(de_[i]));
+    Evaluation probe;
+    for (int b = 0; b < nf_; ++b) {
+      const double h = 1e-7 * std::max(std::fabs(de_[free_[b]]), typical);
+      Voigt de_h = de_;
+      de_h[free_[b]] += h;
+      evaluate(material_, de_h, state_n_, dt_, probe);
+      for (int a = 0; a < nf_; ++a) Jac(a, b) = (probe.sigma[free_[a]] - ev_.sigma[free_[a]]) / h;
+    }
+  }
+  return Jac;
+}
+
+// A correction below the precision of the step strain cannot improve the residual any
+// further: the residual is at its round-off floor.
+bool MixedControlNewton::at_round_off_floor(const Eigen::VectorXd& step) const {
+  double de_size = 0;
+  for (int a = 0; a < nf_; ++a) de_size = std::max(de_size, std::fabs(de_[free_[a]]));
+  return step.cwiseAbs().maxCoeff() <= 1e-14 * de_size;
+}
+
+// Backtracking: halve the correction while the residual grows (a plastic corner can make the
+// full Newton step overshoot). Without a decrease the old iterate stays (with differenced
+// Jacobians from now on if the full step was cut).
+void MixedControlNewton::backtrack(const Eigen::VectorXd& step) {
+  double lambda = 1;
+  Evaluation trial;
+  Eigen::VectorXd r_trial;
+  bool decreased = false;
+  for (int cut = 0; cut <= 10; ++cut, lambda *= 0.5) {
+    Voigt de_trial = de_;
+    for (int a = 0; a < nf_; ++a) de_trial[free_[a]] += lambda * step[a];
+    evaluate(material_, de_trial, state_n_, dt_, trial);
+    r_trial = residual(trial);
+    if (finite(trial) && r_trial.norm() < r_.norm()) {
+      decreased = true;
+      de_ = de_trial;
+      break;
+    }
+  }
+  // The full step did not help: the material tangent is not the derivative of its
+  // stress here; continue with differenced Jacobians.
+  if (lambda < 1) use_fd_ = true;
+  if (!decreased) return;
+  ev_ = std::move(trial);
+  r_ = r_trial;
+}
+
+// The row after an increment from `prev` (state at t_n: state_n) with step strain de.
+MaterialPointRow row_after(const MaterialPointRow& prev, int increment, double time, size_t leg,
+                           int iterations, const Voigt& de, const Evaluation& ev,
+                           const StateVec& state_n) {
+  MaterialPointRow next;
+  next.increment = increment;
+  next.time = time;
+  next.leg = static_cast<int>(leg);
+  next.iterations = iterations;
+  next.strain = prev.strain + de;
+  next.state = ev.out.state;
+  next.state.segment<4>(kStressOffset) = ev.sigma;
+  next.state[kDensityOffset] = state_n[kDensityOffset] / ev.d.J;
+  next.stress = ev.sigma;
+  next.density = next.state[kDensityOffset];
+  set_invariants(next);
+  return next;
+}
+
+// Leg li: its increments appended to rows; increment and time count on across legs. The
+// stress-controlled targets go linearly from the leg's starting stress to its end value.
+void run_leg(const Material& material, const MaterialPointCase& c, size_t li,
+             std::vector<MaterialPointRow>& rows, int& increment, double& time) {
+  const MaterialPointLeg& leg = c.legs[li];
+  if (leg.increments < 1 || !(leg.duration > 0))
+    throw InputError(leg_label(c, li) + ": needs increments >= 1 and duration > 0");
+  std::vector<int> free;  // stress-controlled components (their strain is unknown)
+  for (int i = 0; i < 4; ++i)
+    if (leg.control[i] == 's') free.push_back(i);
+  const int nf = static_cast<int>(free.size());
+  const Voigt sigma_start = rows.back().stress;
+  const double dt = leg.duration / leg.increments, leg_start = time;
+  Voigt de = Voigt::Zero();  // the previous increment's step strain is the next guess
+  for (int i = 0; i < 4; ++i)
+    if (leg.control[i] == 'e') de[i] = leg.value[i] / leg.increments;
+
+  for (int k = 1; k <= leg.increments; ++k) {
+    const StateVec state_n = rows.back().state;
+    const double w = double(k) / leg.increments;
+    Eigen::VectorXd target(nf);
+    for (int a = 0; a < nf; ++a)
+      target[a] = (1 - w) * sigma_start[free[a]] + w * leg.value[free[a]];
+
+    MixedControlNewton newton(material, c, li, k, time, dt, free, target, state_n);
+    const int it = newton.solve(de);
+    const Evaluation& ev = newton.evaluation();
+    if (!(ev.d.J > 0))
+      throw NumericalFailure(fmt::format("{}, increment {}: step volume ratio J = {:.6g} <= 0",
+                                         leg_label(c, li), k, ev.d.J));
+
+    // Times from the leg start (no drift from summing dt); the leg ends exactly at its end.
+    time = k == leg.increments ? leg_start + leg.duration : leg_start + k * dt;
+    ++increment;
+    rows.push_back(row_after(rows.back(), increment, time, li, it, de, ev, state_n));
+  }
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- public API
@@ -239,160 +467,11 @@ std::vector<MaterialPointRow> run_material_point(const Material& material,
                                                  const MaterialPointCase& c,
                                                  std::vector<MaterialPointRow>* partial) {
   std::vector<MaterialPointRow> rows;
-  MaterialPointRow row;
-  row.state.setZero();
-  row.state.segment<4>(kStressOffset) = c.initial_stress;
-  row.state[kDensityOffset] = c.initial_density > 0 ? c.initial_density : c.material.density;
-  material.initialise_state(row.state);
-  row.stress = stress_of(row.state);
-  row.density = row.state[kDensityOffset];
-  set_invariants(row);
-  rows.push_back(row);
-
+  rows.push_back(initial_row(material, c));
   try {
     int increment = 0;
     double time = 0;
-    for (size_t li = 0; li < c.legs.size(); ++li) {
-      const MaterialPointLeg& leg = c.legs[li];
-      if (leg.increments < 1 || !(leg.duration > 0))
-        throw InputError(leg_label(c, li) + ": needs increments >= 1 and duration > 0");
-      std::vector<int> free;  // stress-controlled components (their strain is unknown)
-      for (int i = 0; i < 4; ++i)
-        if (leg.control[i] == 's') free.push_back(i);
-      const int nf = static_cast<int>(free.size());
-      const Voigt sigma_start = rows.back().stress;
-      const double dt = leg.duration / leg.increments, leg_start = time;
-      Voigt de = Voigt::Zero();  // the previous increment's step strain is the next guess
-      for (int i = 0; i < 4; ++i)
-        if (leg.control[i] == 'e') de[i] = leg.value[i] / leg.increments;
-
-      for (int k = 1; k <= leg.increments; ++k) {
-        const StateVec state_n = rows.back().state;
-        const double w = double(k) / leg.increments;
-        Eigen::VectorXd target(nf), r(nf);
-        for (int a = 0; a < nf; ++a)
-          target[a] = (1 - w) * sigma_start[free[a]] + w * leg.value[free[a]];
-
-        Evaluation ev;
-        evaluate(material, de, state_n, dt, ev);
-        auto residual = [&](const Evaluation& e) {
-          Eigen::VectorXd res(nf);
-          for (int a = 0; a < nf; ++a) res[a] = e.sigma[free[a]] - target[a];
-          return res;
-        };
-        auto finite = [](const Evaluation& e) { return e.sigma.allFinite(); };
-        // Convergence on the stress residual relative to the stress level of the step (the
-        // floor keeps a stress-free step, e.g. unloading to zero, from demanding 0 exactly).
-        auto converged = [&](const Eigen::VectorXd& res, const Evaluation& e) {
-          double scale = std::max({e.sigma.cwiseAbs().maxCoeff(),
-                                   stress_of(state_n).cwiseAbs().maxCoeff(),
-                                   nf ? target.cwiseAbs().maxCoeff() : 0.0});
-          scale = std::max(scale, 1e-12 * std::max(material.young, 1.0));
-          return res.size() == 0 || res.cwiseAbs().maxCoeff() <= c.stress_tolerance * scale;
-        };
-        if (!finite(ev))
-          throw NumericalFailure(fmt::format("{}, increment {} (t = {:.6g} s): the material "
-                                             "returned a non-finite stress",
-                                             leg_label(c, li), k, time + dt));
-        r = residual(ev);
-        int it = 0;
-        bool use_fd = false;
-        while (!converged(r, ev)) {
-          if (it >= c.max_iterations) {
-            std::string comps;
-            for (int a = 0; a < nf; ++a)
-              comps += fmt::format("{}s{} = {:.6g} (target {:.6g})", a ? ", " : "",
-                                   kComponent[free[a]], ev.sigma[free[a]], target[a]);
-            throw NumericalFailure(fmt::format(
-                "{}, increment {} (t = {:.6g} s): the stress-controlled components did not "
-                "converge in {} iterations (residual {:.3e} MPa; {}); try more increments or a "
-                "larger solver.max_iterations",
-                leg_label(c, li), k, time + dt, c.max_iterations, r.cwiseAbs().maxCoeff(), comps));
-          }
-          ++it;
-          // Jacobian of the stress-controlled components: from the material tangent (exact for a
-          // consistent tangent) or, once that has failed to reduce the residual, by forward
-          // differences of the driver's own sigma(de) (for models whose tangent is only
-          // approximate, e.g. IMPL-EX or a tangent of a neighbouring zone).
-          Eigen::MatrixXd Jac(nf, nf);
-          if (!use_fd) {
-            for (int a = 0; a < nf; ++a)
-              for (int b = 0; b < nf; ++b) Jac(a, b) = ev.dsigma(free[a], free[b]);
-          } else {
-            double typical = 1e-8;
-            for (int i = 0; i < 4; ++i) typical = std::max(typical, std::fabs(de[i]));
-            Evaluation probe;
-            for (int b = 0; b < nf; ++b) {
-              const double h = 1e-7 * std::max(std::fabs(de[free[b]]), typical);
-              Voigt de_h = de;
-              de_h[free[b]] += h;
-              evaluate(material, de_h, state_n, dt, probe);
-              for (int a = 0; a < nf; ++a) Jac(a, b) = (probe.sigma[free[a]] - ev.sigma[free[a]]) / h;
-            }
-          }
-          const Eigen::FullPivLU<Eigen::MatrixXd> lu(Jac);
-          if (!lu.isInvertible() || !Jac.allFinite()) {
-            if (!use_fd) {
-              use_fd = true;
-              continue;
-            }
-            throw NumericalFailure(fmt::format(
-                "{}, increment {} (t = {:.6g} s): singular tangent for the stress-controlled "
-                "components (the material cannot carry the prescribed stress: limit state?)",
-                leg_label(c, li), k, time + dt));
-          }
-          const Eigen::VectorXd step = -lu.solve(r);
-          // A correction below the precision of the step strain cannot improve the residual any
-          // further: the residual is at its round-off floor.
-          double de_size = 0;
-          for (int a = 0; a < nf; ++a) de_size = std::max(de_size, std::fabs(de[free[a]]));
-          if (step.cwiseAbs().maxCoeff() <= 1e-14 * de_size) break;
-          // Backtracking: halve the correction while the residual grows (a plastic corner can
-          // make the full Newton step overshoot).
-          double lambda = 1;
-          Evaluation trial;
-          Eigen::VectorXd r_trial;
-          bool decreased = false;
-          for (int cut = 0; cut <= 10; ++cut, lambda *= 0.5) {
-            Voigt de_trial = de;
-            for (int a = 0; a < nf; ++a) de_trial[free[a]] += lambda * step[a];
-            evaluate(material, de_trial, state_n, dt, trial);
-            r_trial = residual(trial);
-            if (finite(trial) && r_trial.norm() < r.norm()) {
-              decreased = true;
-              de = de_trial;
-              break;
-            }
-          }
-          // The full step did not help: the material tangent is not the derivative of its
-          // stress here; continue with differenced Jacobians.
-          if (lambda < 1) use_fd = true;
-          if (!decreased) continue;  // keep the old iterate (with the new Jacobian if switched)
-          ev = std::move(trial);
-          r = r_trial;
-        }
-        if (!(ev.d.J > 0))
-          throw NumericalFailure(fmt::format("{}, increment {}: step volume ratio J = {:.6g} <= 0",
-                                             leg_label(c, li), k, ev.d.J));
-
-        // Times from the leg start (no drift from summing dt); the leg ends exactly at its end.
-        time = k == leg.increments ? leg_start + leg.duration : leg_start + k * dt;
-        ++increment;
-        MaterialPointRow next;
-        next.increment = increment;
-        next.time = time;
-        next.leg = static_cast<int>(li);
-        next.iterations = it;
-        next.strain = rows.back().strain + de;
-        next.state = ev.out.state;
-        next.state.segment<4>(kStressOffset) = ev.sigma;
-        next.state[kDensityOffset] = state_n[kDensityOffset] / ev.d.J;
-        next.stress = ev.sigma;
-        next.density = next.state[kDensityOffset];
-        set_invariants(next);
-        rows.push_back(next);
-      }
-    }
+    for (size_t li = 0; li < c.legs.size(); ++li) run_leg(material, c, li, rows, increment, time);
   } catch (...) {
     if (partial) *partial = rows;
     throw;
