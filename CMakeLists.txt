@@ -10,6 +10,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(PFEM_BUILD_TESTS "Build unit and validation tests" ON)
+option(PFEM_TESTS_UNIT_ONLY "Build the unit tests only (no validation or example tests)" OFF)
 option(PFEM_BUILD_BENCH "Build benchmarks" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

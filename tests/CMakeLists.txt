@@ -22,6 +22,11 @@ function(pfem_validation_test name)
 endfunction()
 
 add_subdirectory(unit)
+# PFEM_TESTS_UNIT_ONLY: the unit tests alone (scripts/run_tests.sh builds them so in Debug, with
+# the assertions on; the validation runs would take far too long there).
+if(PFEM_TESTS_UNIT_ONLY)
+  return()
+endif()
 add_subdirectory(validation)
 
 # Every bundled example case must pass `pfem check` (matpoint files are material-point cases,

@@ -153,13 +153,16 @@ ImpactRun run_impact(int remesh_every, const std::string& csv_name, double KN = 
   record();
   // Approach g0 / (2 v) = 3.9e-5 s, contact ~ 2.1e-5 s, then ~ 6e-5 s of separation.
   const int steps = static_cast<int>(std::lround(1.2e-4 / kDt));
+  StepController control(cfg.time);
   for (int k = 0; k < steps; ++k) {
-    if (!validation::advance_with_cutbacks(sim, kDt, 0, r.cutbacks, r.message)) {
+    if (!control.advance_by(sim, kDt)) {
       r.ok = false;
+      r.message = control.failure();
       break;
     }
     record();
   }
+  r.cutbacks = int(control.cutbacks());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.warnings = sim.warnings();
   return r;
@@ -178,13 +181,7 @@ void check_impact(const ImpactRun& r, const std::string& tag, validation::Result
   EXPECT_TRUE(table.check_rel(tag + ": mass of the right bar / mass of the left bar", r.mB / r.mA,
                               1.0, 1e-12));
   // Contact interval: first and last increments with an active interface element.
-  std::size_t first = 0, last = 0, episodes = 0;
-  for (std::size_t k = 1; k < r.s.size(); ++k) {
-    if (r.s[k].active == 0) continue;
-    if (first == 0) first = k;
-    if (r.s[k - 1].active == 0) ++episodes;
-    last = k;
-  }
+  const auto [first, last, episodes] = validation::contact_episodes(r.s);
   ASSERT_GT(first, 0u) << tag << ": the bars never touched";
   table.note(tag + ": first contact [s]", r.s[first].t);
   table.note(tag + ": analytic first contact g0 / (2 v) [s]", kGap / (2 * kV));

@@ -37,10 +37,9 @@
 // deviation 2.5e-6, 2.5e-5, 2.5e-4 of E0), so they are second order, not a scheme error.
 // In the Bossak run the HF content is gone within ~20 steps and the agreement with linear theory
 // stays at ~1e-6. The tolerances below follow from that.
+#include "clamped_bar.hpp"
+#include "modal_basis.hpp"
 #include "validation_support.hpp"
-
-#include "pfem/fem/triangle_kernel.hpp"
-#include "pfem/material/linear_elastic.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -50,88 +49,23 @@
 namespace {
 
 using namespace pfem;
+using namespace pfem::validation::bar;
+using validation::modal_basis;
+using validation::ModalBasis;
 
-constexpr double kL = 100, kH = 5, kSpacing = 1.25;
-constexpr double kE = 210000, kNu = 0.3, kDensity = 7.85;  // MPa, -, g/cm^3
 constexpr int kStepsPerPeriod = 50;
 constexpr int kPeriods = 10;
 constexpr int kSteps = kStepsPerPeriod * kPeriods;
 constexpr double kAlpha = -1.0 / 3.0;
 
+// Fixed connectivity: one linear system for the modal theory.
 nlohmann::json bar_case(const std::string& scheme, double dt, double end_time) {
   nlohmann::json time = {{"scheme", scheme}, {"dt", dt}, {"end_time", end_time}};
   if (scheme == "bossak")
     time["bossak"] = {{"alpha", kAlpha}};  // beta, gamma derived: (1-a)^2/4, 1/2-a
   else
     time["newmark"] = {{"beta", 0.25}, {"gamma", 0.5}};
-  return {
-      {"title", "clamped bar, free vibration with high-frequency content"},
-      {"analysis", {{"type", "plane_strain"}, {"thickness", 1.0}}},
-      {"time", time},
-      // Default Newton tolerance 1e-8: on this nearly linear problem Newton converges
-      // quadratically (2 iterations), so the accepted residuals lie far below it and the Newton
-      // error is negligible against the tolerances used below.
-      {"newton", {{"residual_tolerance", 1e-8}}},
-      {"remeshing", {{"every", 0}}},  // fixed connectivity: one linear system for the modal theory
-      {"materials",
-       {{"steel", {{"type", "linear_elastic"}, {"E", kE}, {"nu", kNu}, {"density", kDensity}}}}},
-      {"bodies",
-       {{{"name", "bar"},
-         {"material", "steel"},
-         {"geometry", {{"rectangle", {0.0, 0.0, kL, kH}}, {"spacing", kSpacing}, {"fill", "regular"}}}}}},
-      {"boundary_conditions",
-       {{{"select", {{"segment", {0.0, 0.0, 0.0, kH}}}}, {"type", "fixed"}},
-        {{"select", {{"segment", {0.0, 0.0, kL, 0.0}}}}, {"type", "fixed"}, {"components", {"y"}}},
-        {{"select", {{"segment", {0.0, kH, kL, kH}}}}, {"type", "fixed"}, {"components", {"y"}}}}},
-      {"output", {{"vtu", false}, {"progress", false}}}};
-}
-
-struct ModalBasis {
-  std::vector<int32_t> eq;      // equation of particle component 2*i+c, -1 if prescribed
-  Eigen::VectorXd mass;         // lumped mass per equation
-  Eigen::VectorXd omega;        // ascending circular frequencies
-  Eigen::MatrixXd phi;          // M-orthonormal mode shapes (columns)
-};
-
-ModalBasis modal_basis(const Simulation& sim, const CaseConfig& cfg) {
-  const Model& model = sim.model();
-  const Particles& P = model.particles;
-  const std::size_t n = P.size();
-  ModalBasis mb;
-  std::vector<uint8_t> fixed(2 * n, 0);
-  for (const DirichletCondition& d : model.dirichlet)
-    for (int32_t i : d.particles)
-      for (int c = 0; c < 2; ++c)
-        if (d.components[c]) fixed[2 * i + c] = 1;
-  mb.eq.assign(2 * n, -1);
-  int nf = 0;
-  for (std::size_t k = 0; k < 2 * n; ++k)
-    if (!fixed[k]) mb.eq[k] = nf++;
-  mb.mass.resize(nf);
-  for (std::size_t k = 0; k < 2 * n; ++k)
-    if (mb.eq[k] >= 0) mb.mass[mb.eq[k]] = P.mass[k / 2];
-  const Mat4 C = isotropic_elasticity(cfg.materials.at(0).E, cfg.materials.at(0).nu);
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(nf, nf);
-  for (const Triangle& t : sim.triangles()) {
-    const TriangleGeometry g =
-        triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, model.analysis, model.thickness);
-    const StrainOperator B = small_strain_operator(g, model.analysis);
-    const Mat6 Ke = tangent_stiffness(g, B, C, Voigt::Zero(), model.analysis);
-    for (int a = 0; a < 6; ++a) {
-      const int32_t qa = mb.eq[2 * t[a / 2] + a % 2];
-      if (qa < 0) continue;
-      for (int b = 0; b < 6; ++b) {
-        const int32_t qb = mb.eq[2 * t[b / 2] + b % 2];
-        if (qb >= 0) K(qa, qb) += Ke(a, b);
-      }
-    }
-  }
-  const Eigen::VectorXd s = mb.mass.cwiseSqrt().cwiseInverse();
-  const Eigen::MatrixXd A = s.asDiagonal() * K * s.asDiagonal();
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
-  mb.omega = es.eigenvalues().cwiseMax(0.0).cwiseSqrt();
-  mb.phi = s.asDiagonal() * es.eigenvectors();
-  return mb;
+  return clamped_bar_case("clamped bar, free vibration with high-frequency content", time, 0);
 }
 
 // One step of the generalised (Bossak) Newmark scheme for q'' + w^2 q = 0:
@@ -193,9 +127,7 @@ History run(const std::string& scheme, const BarSetup& setup) {
     if (mb.eq[k] >= 0) EXPECT_EQ(P.mass[k / 2], mb.mass[mb.eq[k]]);
   }
   const Eigen::MatrixXd W = mb.phi.transpose() * mb.mass.asDiagonal();  // q = W u
-  std::size_t probe = 0;
-  for (std::size_t i = 0; i < P.size(); ++i)
-    if ((P.x0[i] - Vec2(kL, kH / 2)).norm() < (P.x0[probe] - Vec2(kL, kH / 2)).norm()) probe = i;
+  const std::size_t probe = free_end_probe(P);
   History h;
   auto sample = [&](double engine_energy) {
     Eigen::VectorXd u(nf), v(nf);
@@ -282,8 +214,7 @@ TEST(Validation, BossakDissipation) {
 
   // Initial velocity: first mode (peak 1e-6 c_p, i.e. peak strain 1e-6) + random field with the
   // same kinetic energy (seeded: reproducible).
-  const double lambda_2mu = kE * (1 - kNu) / ((1 + kNu) * (1 - 2 * kNu));
-  const double c_p = std::sqrt(lambda_2mu / (kDensity * units::g_per_cm3));
+  const double c_p = p_wave_speed();
   const Eigen::VectorXd mode1 = mb.phi.col(0) * (1e-6 * c_p / mb.phi.col(0).cwiseAbs().maxCoeff());
   std::mt19937 rng(20240607u);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);

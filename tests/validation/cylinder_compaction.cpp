@@ -240,12 +240,13 @@ Stage sample(const Simulation& sim) {
   return s;
 }
 
-// The increments are driven here, on the nominal grid of kIncrements steps, each one halved
-// (recursively, validation::advance_with_cutbacks) only when it fails. The run driver instead
-// grows a cut step back by doubling, which after the cut-backs of the first increment leaves
-// the grid offset and ends the run with a step of dt/32 right after full steps. With the wall
-// friction such a sudden short step is hard for Newton (a step of dt/32 after full steps failed
-// at t = 30 s and took 14 iterations at t = 40 s; 3 iterations without friction).
+// The stages are sampled on the nominal grid of kIncrements steps: the run driver's step
+// controller (StepController::advance_by) ends each increment on the grid, and a cut step grows
+// back by doubling inside it. The run driver itself steps towards the end time only: after the
+// cut-backs of the first increment its grid is offset, and the run ends with a step of dt/32
+// right after full steps. With the wall friction such a sudden short step is hard for Newton (a
+// step of dt/32 after full steps failed at t = 30 s and took 14 iterations at t = 40 s; 3
+// iterations without friction).
 CompactionRun run_compaction(bool wall_friction, bool implex = false,
                              int increments = kIncrements, double relaxation_time = 0) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -254,19 +255,18 @@ CompactionRun run_compaction(bool wall_friction, bool implex = false,
   Simulation sim(cfg, build_model(cfg));
   CompactionRun out;
   out.mass0 = sim.energies().mass;
-  int cutbacks = 0;
+  StepController control(cfg.time);
   const double dt = kDuration / increments;
   for (int k = 0; k < increments; ++k) {
-    std::string message;
-    if (!validation::advance_with_cutbacks(sim, dt, 0, cutbacks, message)) {
-      out.message = message;
+    if (!control.advance_by(sim, dt)) {
+      out.message = control.failure();
       break;
     }
     out.stages.push_back(sample(sim));
   }
   out.completed = out.stages.size() == std::size_t(increments);
   out.mass_end = out.stages.empty() ? 0 : out.stages.back().mass;
-  out.cutbacks = std::size_t(cutbacks);
+  out.cutbacks = control.cutbacks();
   out.increments = sim.increment();
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   fmt::print("run {}: {} particles, {} increments ({} cut-backs), {:.1f} s{}\n",

@@ -65,7 +65,10 @@ json disc_case(const std::string& scheme, int remesh_every) {
       {"title", "elastic disc dropped on a rigid floor"},
       {"analysis", {{"type", "plane_strain"}, {"thickness", 1.0}}},
       {"gravity", {0.0, -kG}},
-      {"time", {{"scheme", scheme}, {"dt", kDtFall}, {"end_time", 1.0}}},
+      // The impact steps (kDtImpact) are asked for by run_drop, below the nominal dt; min_dt
+      // lets the step controller halve them 6 times too, as it does the nominal step.
+      {"time",
+       {{"scheme", scheme}, {"dt", kDtFall}, {"end_time", 1.0}, {"min_dt", kDtImpact / 64}}},
       // Tight Newton tolerance: the free-fall check is at 1e-6 and the energy balance at 1e-2 of
       // the small drop energy.
       {"newton", {{"residual_tolerance", 1e-10}, {"displacement_tolerance", 1e-12}}},
@@ -151,11 +154,13 @@ DropRun run_drop(int remesh_every, const std::string& csv_name) {
   const double t_impact = std::sqrt(2 * kD0 / kG);
   bool contact_seen = false;
   double t_last_contact = -1;
+  StepController control(cfg.time);
   while (true) {
     const bool fine = contact_seen || sim.time() + kDtFall > t_impact - 1e-4;
     const double dt = fine ? kDtImpact : kDtFall;
-    if (!validation::advance_with_cutbacks(sim, dt, 0, r.cutbacks, r.message)) {
+    if (!control.advance_by(sim, dt)) {
       r.ok = false;
+      r.message = control.failure();
       break;
     }
     record(dt);
@@ -163,6 +168,7 @@ DropRun run_drop(int remesh_every, const std::string& csv_name) {
     if (contact_seen && sim.time() > t_last_contact + 3e-4) break;
     if (sim.time() > 2 * t_impact) break;
   }
+  r.cutbacks = int(control.cutbacks());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return r;
 }
@@ -178,13 +184,7 @@ double check_drop(const DropRun& r, const std::string& tag, validation::ResultTa
   const double m0 = r.m0, E_0 = r.s[0].total();
   const double t_impact = std::sqrt(2 * kD0 / kG), v_imp_ref = std::sqrt(2 * kG * kD0);
   // Contact episodes: first and last increment with an active interface element.
-  std::size_t first = 0, last = 0, episodes = 0;
-  for (std::size_t k = 1; k < r.s.size(); ++k) {
-    if (r.s[k].active == 0) continue;
-    if (first == 0) first = k;
-    if (r.s[k - 1].active == 0) ++episodes;
-    last = k;
-  }
+  const auto [first, last, episodes] = validation::contact_episodes(r.s);
   EXPECT_GT(first, 0u) << tag << ": the disc never touched the floor";
   if (first == 0) return -1;
   const bool released = last + 1 < r.s.size() && r.s.back().t > r.s[last].t + 2e-4;

@@ -95,8 +95,6 @@ void centre_of_mass(const Simulation& sim, Vec2& x, Vec2& v, double& m) {
   x /= m, v /= m;
 }
 
-// Advances by dt; a failed increment is retried as two halves (up to 6 levels), like the driver.
-
 InclineRun run(double theta, double mu, double end_time, const std::string& csv_name) {
   const auto t0 = std::chrono::steady_clock::now();
   const CaseConfig cfg = validation::case_from_json(incline_case(theta, mu, end_time));
@@ -118,13 +116,16 @@ InclineRun run(double theta, double mu, double end_time, const std::string& csv_
   };
   record();
   const int steps = static_cast<int>(std::lround(end_time / kDt));
+  StepController control(cfg.time);
   for (int k = 0; k < steps; ++k) {
-    if (!validation::advance_with_cutbacks(sim, kDt, 0, res.cutbacks, res.message)) {
+    if (!control.advance_by(sim, kDt)) {
       res.ok = false;
+      res.message = control.failure();
       break;
     }
     record();
   }
+  res.cutbacks = int(control.cutbacks());
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

@@ -114,12 +114,7 @@ TEST(Validation, LargeRotation) {
   double max_I1 = 0, max_J2 = 0, max_s1 = 0, max_s2 = 0, max_vm = 0, max_tensor = 0, max_rho = 0;
   double max_pos = 0;
   std::size_t max_free = 0, min_triangles = SIZE_MAX, connectivity_changes = 0;
-  std::set<std::array<int32_t, 3>> previous_mesh;
-  auto canonical = [](Triangle t) {
-    std::array<int32_t, 3> a{t[0], t[1], t[2]};
-    std::rotate(a.begin(), std::min_element(a.begin(), a.end()), a.end());  // keeps orientation
-    return a;
-  };
+  std::set<Triangle> previous_mesh;
   auto record = [&](const Voigt& s, double theta, double density) {
     const Invariants v = invariants(s);
     max_I1 = std::max(max_I1, std::abs(v.I1 - ref.I1) / std::abs(ref.I1));
@@ -148,8 +143,7 @@ TEST(Validation, LargeRotation) {
     max_free = std::max(max_free, sim.free_particle_count());
     min_triangles = std::min(min_triangles, sim.triangles().size());
 
-    std::set<std::array<int32_t, 3>> mesh;
-    for (const Triangle& t : sim.triangles()) mesh.insert(canonical(t));
+    std::set<Triangle> mesh = validation::triangle_set(sim.triangles(), true);  // orientation kept
     const bool changed = step > 1 && mesh != previous_mesh;
     connectivity_changes += changed;
     previous_mesh.swap(mesh);

@@ -27,100 +27,30 @@
 // because every remesh re-interpolates the Gauss-point stress (a smoothing that dissipates
 // energy) and may flip diagonals of the square lattice. Run 2 remeshes every increment; its drift
 // is reported for information only.
+#include "clamped_bar.hpp"
+#include "modal_basis.hpp"
 #include "validation_support.hpp"
-
-#include "pfem/fem/triangle_kernel.hpp"
-#include "pfem/material/linear_elastic.hpp"
-
-#include <Eigen/Eigenvalues>
 
 #include <chrono>
 
 namespace {
 
 using namespace pfem;
+using namespace pfem::validation::bar;
+using validation::modal_basis;
+using validation::ModalBasis;
 
-constexpr double kL = 100, kH = 5, kSpacing = 1.25;
-constexpr double kE = 210000, kNu = 0.3, kDensity = 7.85;  // MPa, -, g/cm^3
 constexpr int kStepsPerPeriod = 50;
 constexpr int kPeriods = 10;
 
 nlohmann::json bar_case(double dt, double end_time, int remesh_every) {
-  return {
-      {"title", "clamped bar, free axial vibration"},
-      {"analysis", {{"type", "plane_strain"}, {"thickness", 1.0}}},
-      {"time",
-       {{"scheme", "newmark"},
-        {"dt", dt},
-        {"end_time", end_time},
-        {"newmark", {{"beta", 0.25}, {"gamma", 0.5}}}}},
-      // Default residual tolerance 1e-8: Newton converges quadratically on this nearly linear
-      // problem (2 iterations), so the Newton error cannot show up in the energy balance at the
-      // 1e-3 level.
-      {"newton", {{"residual_tolerance", 1e-8}}},
-      {"remeshing", {{"every", remesh_every}}},
-      {"materials",
-       {{"steel", {{"type", "linear_elastic"}, {"E", kE}, {"nu", kNu}, {"density", kDensity}}}}},
-      {"bodies",
-       {{{"name", "bar"},
-         {"material", "steel"},
-         {"geometry", {{"rectangle", {0.0, 0.0, kL, kH}}, {"spacing", kSpacing}, {"fill", "regular"}}}}}},
-      {"boundary_conditions",
-       {{{"select", {{"segment", {0.0, 0.0, 0.0, kH}}}}, {"type", "fixed"}},
-        {{"select", {{"segment", {0.0, 0.0, kL, 0.0}}}}, {"type", "fixed"}, {"components", {"y"}}},
-        {{"select", {{"segment", {0.0, kH, kL, kH}}}}, {"type", "fixed"}, {"components", {"y"}}}}},
-      {"output", {{"vtu", false}, {"progress", false}}}};
-}
-
-// Eigen-decomposition of the linearised discrete model on its current (t = 0) mesh.
-struct ModalBasis {
-  std::vector<int32_t> eq;      // equation of particle component 2*i+c, -1 if prescribed
-  Eigen::VectorXd mass;         // lumped mass per equation
-  Eigen::VectorXd omega;        // ascending circular frequencies
-  Eigen::MatrixXd phi;          // M-orthonormal mode shapes (columns)
-};
-
-ModalBasis modal_basis(const Simulation& sim, const CaseConfig& cfg) {
-  const Model& model = sim.model();
-  const Particles& P = model.particles;
-  const std::size_t n = P.size();
-  ModalBasis mb;
-  std::vector<uint8_t> fixed(2 * n, 0);
-  for (const DirichletCondition& d : model.dirichlet)
-    for (int32_t i : d.particles)
-      for (int c = 0; c < 2; ++c)
-        if (d.components[c]) fixed[2 * i + c] = 1;
-  mb.eq.assign(2 * n, -1);
-  int nf = 0;
-  for (std::size_t k = 0; k < 2 * n; ++k)
-    if (!fixed[k]) mb.eq[k] = nf++;
-  mb.mass.resize(nf);
-  for (std::size_t k = 0; k < 2 * n; ++k)
-    if (mb.eq[k] >= 0) mb.mass[mb.eq[k]] = P.mass[k / 2];
-  // Stress-free initial state: the tangent is the small-strain B^T C B w of each triangle.
-  const Mat4 C = isotropic_elasticity(cfg.materials.at(0).E, cfg.materials.at(0).nu);
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(nf, nf);
-  for (const Triangle& t : sim.triangles()) {
-    const TriangleGeometry g =
-        triangle_geometry({P.x[t[0]], P.x[t[1]], P.x[t[2]]}, model.analysis, model.thickness);
-    const StrainOperator B = small_strain_operator(g, model.analysis);
-    const Mat6 Ke = tangent_stiffness(g, B, C, Voigt::Zero(), model.analysis);
-    for (int a = 0; a < 6; ++a) {
-      const int32_t qa = mb.eq[2 * t[a / 2] + a % 2];
-      if (qa < 0) continue;
-      for (int b = 0; b < 6; ++b) {
-        const int32_t qb = mb.eq[2 * t[b / 2] + b % 2];
-        if (qb >= 0) K(qa, qb) += Ke(a, b);
-      }
-    }
-  }
-  // M diagonal: K phi = w^2 M phi  <=>  (M^-1/2 K M^-1/2) y = w^2 y,  phi = M^-1/2 y.
-  const Eigen::VectorXd s = mb.mass.cwiseSqrt().cwiseInverse();
-  const Eigen::MatrixXd A = s.asDiagonal() * K * s.asDiagonal();
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
-  mb.omega = es.eigenvalues().cwiseMax(0.0).cwiseSqrt();
-  mb.phi = s.asDiagonal() * es.eigenvectors();
-  return mb;
+  return clamped_bar_case(
+      "clamped bar, free axial vibration",
+      {{"scheme", "newmark"},
+       {"dt", dt},
+       {"end_time", end_time},
+       {"newmark", {{"beta", 0.25}, {"gamma", 0.5}}}},
+      remesh_every);
 }
 
 // Times at which the sampled signal changes sign (linear interpolation between samples). A sample
@@ -168,8 +98,7 @@ BarRun run_bar(int remesh_every, const std::string& curve_name, double& omega1_o
   EXPECT_NEAR(mb.omega[0], omega1, 1e-9 * omega1);  // same discrete model as the probe run
 
   // Initial velocity = first mode, scaled so that the peak strain is 1e-6 (v_max = 1e-6 * c_p).
-  const double lambda_2mu = kE * (1 - kNu) / ((1 + kNu) * (1 - 2 * kNu));
-  const double c_p = std::sqrt(lambda_2mu / (kDensity * units::g_per_cm3));
+  const double c_p = p_wave_speed();
   const Eigen::VectorXd mode = mb.phi.col(0);
   const double scale = 1e-6 * c_p / mode.cwiseAbs().maxCoeff();
   double e0 = 0;
@@ -178,10 +107,7 @@ BarRun run_bar(int remesh_every, const std::string& curve_name, double& omega1_o
     P.v[k / 2][k % 2] = scale * mode[mb.eq[k]];
   }
   for (std::size_t i = 0; i < P.size(); ++i) e0 += 0.5 * P.mass[i] * P.v[i].squaredNorm();
-  // Probe: the particle at the middle of the free end.
-  std::size_t probe = 0;
-  for (std::size_t i = 0; i < P.size(); ++i)
-    if ((P.x0[i] - Vec2(kL, kH / 2)).norm() < (P.x0[probe] - Vec2(kL, kH / 2)).norm()) probe = i;
+  const std::size_t probe = free_end_probe(P);
 
   BarRun r;
   r.energy0 = e0;
@@ -246,8 +172,7 @@ TEST(Validation, NewmarkEnergy) {
   const double T1 = 2 * M_PI / omega1;
   const double wdt = omega1 * T1 / kStepsPerPeriod;
   const double Th = T1 * (0.5 * wdt) / std::atan(0.5 * wdt);
-  const double lambda_2mu = kE * (1 - kNu) / ((1 + kNu) * (1 - 2 * kNu));
-  const double T_analytic = 4 * kL / std::sqrt(lambda_2mu / (kDensity * units::g_per_cm3));
+  const double T_analytic = 4 * kL / p_wave_speed();
 
   ASSERT_GE(fixed_run.crossings, std::size_t(2 * kPeriods));
   table.note("initial energy (N mm)", fixed_run.energy0);

@@ -21,23 +21,10 @@ namespace {
 
 using pfem::Triangle;
 using pfem::Vec2;
+using pfem::validation::changed_triangles;
+using pfem::validation::triangle_set;
 
 constexpr int kIncrements = 20;
-
-std::set<Triangle> triangle_set(const std::vector<Triangle>& tris) {
-  std::set<Triangle> s;
-  for (Triangle t : tris) {
-    std::sort(t.begin(), t.end());
-    s.insert(t);
-  }
-  return s;
-}
-
-std::size_t changed_triangles(const std::set<Triangle>& before, const std::set<Triangle>& now) {
-  std::size_t n = 0;
-  for (const Triangle& t : now) n += before.count(t) == 0;
-  return n;
-}
 
 double mesh_area(const pfem::Simulation& sim) {
   const auto& x = sim.model().particles.x;

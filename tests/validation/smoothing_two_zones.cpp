@@ -28,6 +28,8 @@ namespace {
 
 using pfem::Triangle;
 using pfem::Vec2;
+using pfem::validation::changed_triangles;
+using pfem::validation::triangle_set;
 
 constexpr double kSpacing = 0.25;     // mm: 21 x 41 particles, 1600 triangles
 constexpr double kDt = 1e-3;          // s: 1000 increments in 1 s
@@ -91,23 +93,6 @@ double nodal_integral(const pfem::Simulation& sim) {
     for (int a = 0; a < 3; ++a) sum += w * P.state[t[a]][pfem::kDensityOffset];
   }
   return sum * kTonneToGram;
-}
-
-// Connectivity as a set of vertex triples (sorted, orientation ignored).
-std::set<Triangle> triangle_set(const std::vector<Triangle>& tris) {
-  std::set<Triangle> s;
-  for (Triangle t : tris) {
-    std::sort(t.begin(), t.end());
-    s.insert(t);
-  }
-  return s;
-}
-
-// Triangles of `now` that are not in `before`.
-std::size_t changed_triangles(const std::set<Triangle>& before, const std::set<Triangle>& now) {
-  std::size_t n = 0;
-  for (const Triangle& t : now) n += before.count(t) == 0;
-  return n;
 }
 
 void perturb(pfem::Model& model, std::mt19937_64& rng) {

@@ -2,6 +2,7 @@
 // next to their references (build/validation/<case>/results.csv), and print them.
 #pragma once
 #include "pfem/driver/run_driver.hpp"
+#include "pfem/driver/step_controller.hpp"
 #include "pfem/io/curve_plot.hpp"
 #include "pfem/io/case.hpp"
 #include "pfem/solver/simulation.hpp"
@@ -10,10 +11,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -64,17 +67,45 @@ inline void print_run_summary(const std::string& tag, std::size_t particles, con
       r.completed ? "" : ", FAILED: " + r.message);
 }
 
-// Advances by dt, halving the step (up to 6 levels) when an increment does not converge, like
-// the run driver's cut-back; msg keeps the last failure, cutbacks counts the halvings.
-inline bool advance_with_cutbacks(Simulation& sim, double dt, int depth, int& cutbacks,
-                                  std::string& msg) {
-  const StepReport r = sim.advance(dt);
-  if (r.converged) return true;
-  msg = fmt::format("t = {:.6e}: {}", sim.time(), r.message);
-  if (depth >= 6) return false;
-  ++cutbacks;
-  return advance_with_cutbacks(sim, dt / 2, depth + 1, cutbacks, msg) &&
-         advance_with_cutbacks(sim, dt / 2, depth + 1, cutbacks, msg);
+// A mesh's connectivity as a set of vertex triples: sorted (orientation ignored), or with
+// keep_orientation each rotated to start at its smallest index.
+inline std::set<Triangle> triangle_set(const std::vector<Triangle>& tris,
+                                       bool keep_orientation = false) {
+  std::set<Triangle> s;
+  for (Triangle t : tris) {
+    if (keep_orientation)
+      std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    else
+      std::sort(t.begin(), t.end());
+    s.insert(t);
+  }
+  return s;
+}
+
+// Triangles of `now` that are not in `before`.
+inline std::size_t changed_triangles(const std::set<Triangle>& before,
+                                     const std::set<Triangle>& now) {
+  std::size_t n = 0;
+  for (const Triangle& t : now) n += before.count(t) == 0;
+  return n;
+}
+
+// The samples of a run (index 0: the initial state) with active contact: the first and last
+// (0: none) and the number of separate intervals of them. Sample::active counts the active
+// interface elements.
+struct ContactEpisodes {
+  std::size_t first = 0, last = 0, count = 0;
+};
+template <class Sample>
+ContactEpisodes contact_episodes(const std::vector<Sample>& samples) {
+  ContactEpisodes e;
+  for (std::size_t k = 1; k < samples.size(); ++k) {
+    if (samples[k].active == 0) continue;
+    if (e.first == 0) e.first = k;
+    if (samples[k - 1].active == 0) ++e.count;
+    e.last = k;
+  }
+  return e;
 }
 
 // Records "quantity, measured, reference, tolerance, passed" rows and prints each one, so the

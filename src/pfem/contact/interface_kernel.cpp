@@ -1,5 +1,7 @@
 #include "pfem/contact/interface_kernel.hpp"
 
+#include "pfem/common/assert.hpp"
+
 #include <algorithm>
 
 #include <cmath>
@@ -20,6 +22,9 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
                                      const Vec6& du, double dt, double sigma_t_n,
                                      double relative_density, ContactMode* mode, bool freeze,
                                      double* frozen_force) {
+  // The element comes from build_contact_interface: a base of positive length and unit normal.
+  PFEM_ASSERT(el.hc > 0 && std::abs(el.normal.norm() - 1) < 1e-9 && std::isfinite(el.gap0),
+              "interface_response: base segment of zero length, or no unit normal");
   InterfaceResponse r;
   const bool frozen = mode && freeze && *mode != ContactMode::kUnset;
   const double c[3] = {1.0, -(1.0 - el.xi), -el.xi};  // weights of p, q1, q2 in du_p - du_proj
@@ -63,6 +68,7 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
       }
     } else if (fr.law == "norton_hoff") {
       // P_T = -mu(v, eta) sign(v_T)|v_T|^alpha <P_N> with a regularised sign near v = 0.
+      PFEM_ASSERT(dt > 0, "interface_response: a rate-type friction law needs dt > 0");
       const double v = r.slip / dt;
       const double vr = fr.velocity_regularisation;
       const double q = v * v + vr * vr;
@@ -97,8 +103,13 @@ InterfaceResponse interface_response(const InterfaceElement& el, const ContactPa
 void settle_free_particles(const std::vector<InterfaceElement>& elements,
                            const std::vector<double>& sigma_n, const std::vector<uint8_t>& is_free,
                            std::vector<Vec2>& v, std::vector<Vec2>& a) {
+  PFEM_ASSERT(v.size() == a.size() && is_free.size() == v.size(),
+              "settle_free_particles: one velocity, acceleration and free flag per particle");
   for (std::size_t k = 0; k < elements.size() && k < sigma_n.size(); ++k) {
     const InterfaceElement& el = elements[k];
+    PFEM_ASSERT(std::size_t(el.p) < v.size() && std::size_t(el.q1) < v.size() &&
+                    std::size_t(el.q2) < v.size(),
+                "settle_free_particles: an element node is not a particle");
     if (!(sigma_n[k] < 0) || !is_free[el.p]) continue;
     const Vec2& N = el.normal;
     const Vec2 v_base = (1 - el.xi) * v[el.q1] + el.xi * v[el.q2];

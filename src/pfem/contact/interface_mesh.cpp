@@ -1,5 +1,6 @@
 #include "pfem/contact/interface_mesh.hpp"
 
+#include "pfem/common/assert.hpp"
 #include "pfem/geometry/alpha_shape_mesh.hpp"
 #include "pfem/geometry/constrained_delaunay.hpp"
 #include "pfem/geometry/segment_grid.hpp"
@@ -13,6 +14,13 @@ namespace pfem {
 
 void boundary_normals(const std::vector<Vec2>& x, const std::vector<std::array<int32_t, 2>>& edges,
                       std::vector<Vec2>& normals) {
+  PFEM_ASSERT(normals.size() == x.size(), "boundary_normals: one normal per position");
+  PFEM_ASSERT(std::all_of(edges.begin(), edges.end(),
+                          [&](const std::array<int32_t, 2>& e) {
+                            return e[0] >= 0 && e[1] >= 0 && std::size_t(e[0]) < x.size() &&
+                                   std::size_t(e[1]) < x.size();
+                          }),
+              "boundary_normals: an edge node is not a position");
   for (const auto& e : edges) normals[e[0]].setZero(), normals[e[1]].setZero();
   for (const auto& e : edges) {
     const Vec2 d = x[e[1]] - x[e[0]];
@@ -41,6 +49,13 @@ inline uint64_t edge_key(int32_t a, int32_t b) {
 
 std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
                                                       InterfaceStats* stats) {
+  PFEM_ASSERT(in.x && in.h && in.entity && in.pairs,
+              "build_contact_interface: positions, spacings, entities and pairs are required");
+  PFEM_ASSERT(in.h->size() == in.x->size() && in.entity->size() == in.x->size() &&
+                  (!in.free || in.free->size() == in.x->size()) &&
+                  (!in.skip || in.skip->size() == in.x->size()),
+              "build_contact_interface: one spacing, entity (and flags) per particle");
+  PFEM_ASSERT(all_finite(*in.x), "build_contact_interface: positions at t_n must be finite");
   InterfaceStats st;
   std::vector<InterfaceElement> out;
   const auto& X = *in.x;

@@ -1,1 +1,1 @@
-target_sources(pfem PRIVATE run_driver.cpp)
+target_sources(pfem PRIVATE run_driver.cpp step_controller.cpp)

@@ -1,6 +1,7 @@
 #include "pfem/driver/run_driver.hpp"
 
 #include "pfem/analysis/regions.hpp"
+#include "pfem/driver/step_controller.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
 #include "pfem/io/png_snapshot.hpp"
 #include "pfem/io/vtk_writer.hpp"
@@ -11,7 +12,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,31 +24,6 @@ namespace pfem {
 namespace fs = std::filesystem;
 
 namespace {
-
-// A failure message with its numbers replaced by "#", so that rejected increments can be counted
-// by cause ("Newton did not converge in # iterations (residual #)").
-std::string failure_category(const std::string& message) {
-  std::string out;
-  for (std::size_t i = 0; i < message.size();) {
-    const char c = message[i];
-    const bool starts_number = std::isdigit(static_cast<unsigned char>(c)) ||
-                               ((c == '-' || c == '+' || c == '.') && i + 1 < message.size() &&
-                                std::isdigit(static_cast<unsigned char>(message[i + 1])) &&
-                                (i == 0 || !std::isalnum(static_cast<unsigned char>(message[i - 1]))));
-    if (!starts_number) {
-      out += c, ++i;
-      continue;
-    }
-    ++i;
-    while (i < message.size() && (std::isdigit(static_cast<unsigned char>(message[i])) ||
-                                  message[i] == '.' || message[i] == 'e' ||
-                                  ((message[i] == '-' || message[i] == '+') &&
-                                   message[i - 1] == 'e')))
-      ++i;
-    out += '#';
-  }
-  return out;
-}
 
 using Clock = std::chrono::steady_clock;
 
@@ -389,45 +364,23 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
   timed_snapshot();
   Progress progress(options.progress && config.output.progress);
 
-  // Nominal step of the current stage (time.dt, or its stage table); a step never crosses the
-  // start of the next stage, and a new stage starts at its own nominal step.
-  double dt_nominal = config.time.dt_at(0.0);
+  // Step control (driver/step_controller.hpp): stage steps, cut-back and growth.
+  StepController control(config.time);
   const double end = config.time.end_time;
-  const double min_dt = config.time.min_dt > 0
-                            ? config.time.min_dt
-                            : config.time.min_stage_dt() / std::pow(2.0, config.time.max_cutbacks);
-  double dt = dt_nominal;
-  int successes_since_cut = 0, consecutive_cuts = 0;
   std::size_t since_output = 0;
-  StepReport last;
   std::size_t warnings_shown = 0;
   while (sim.time() < end * (1 - 1e-12)) {
-    if (const double stage_dt = config.time.dt_at(sim.time()); stage_dt != dt_nominal) {
-      dt_nominal = stage_dt;
-      dt = stage_dt;
-      successes_since_cut = 0;
+    StepReport r;
+    const bool ok = control.step(sim, end, r);
+    if (control.cutbacks() != result.cutbacks) {  // also for the "running" summary.json
+      result.cutbacks = control.cutbacks();
+      result.cutback_reasons = control.cutback_reasons();
     }
-    const double stop = std::min(end, config.time.next_stage_after(sim.time()));
-    double step = std::min(dt, stop - sim.time());
-    if (stop - sim.time() - step < 1e-6 * dt_nominal) step = stop - sim.time();
-    StepReport r = sim.advance(step);
-    if (!r.converged) {
-      ++result.cutbacks;
-      ++result.cutback_reasons[failure_category(r.message)];
-      dt = step / 2;
-      successes_since_cut = 0;
-      ++consecutive_cuts;
-      if (dt < min_dt * (1 - 1e-12)) {
-        result.message = fmt::format(
-            "increment {} at t = {:.6g} s failed at dt = {:.3g} s after {} consecutive cut-backs "
-            "(min_dt {:.3g} s): {}",
-            sim.increment() + 1, sim.time(), step, consecutive_cuts, min_dt, r.message);
-        break;
-      }
-      continue;
+    if (!ok) {
+      result.message = control.failure();
+      break;
     }
-    consecutive_cuts = 0;
-    last = r;
+    const double step = control.last_step();
     result.newton_iterations += r.iterations;
     if (r.stalled) {
       if (result.stalled_increments++ == 0)
@@ -438,11 +391,6 @@ RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
                      isatty(2) ? "\n" : "", sim.increment(), sim.time(), r.residual,
                      config.newton.accept_residual);
       result.largest_stalled_residual = std::max(result.largest_stalled_residual, r.residual);
-    }
-    // Grow the step back towards the nominal one after a run of successes.
-    if (dt < dt_nominal && ++successes_since_cut >= 3) {
-      dt = std::min(dt_nominal, 2 * dt);
-      successes_since_cut = 0;
     }
     writer.history_row(sim, step, r);
     for (; warnings_shown < sim.warnings().size(); ++warnings_shown)

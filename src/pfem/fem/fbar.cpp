@@ -1,5 +1,7 @@
 #include "pfem/fem/fbar.hpp"
 
+#include "pfem/common/assert.hpp"
+
 #include <Eigen/LU>
 
 #include <algorithm>
@@ -58,6 +60,10 @@ VolumeChange volume_change(const TriangleGeometry& g, const StepDeformation& d, 
 void FbarPatches::build(const std::vector<Triangle>& triangles, const std::vector<uint8_t>& fbar,
                         const std::vector<TriangleGeometry>& geom, std::size_t n_particles) {
   const std::size_t ne = triangles.size();
+  PFEM_ASSERT(fbar.size() == ne && geom.size() == ne,
+              "FbarPatches::build: one F-bar flag and one geometry per triangle");
+  PFEM_ASSERT(nodes_in_range(triangles, n_particles),
+              "FbarPatches::build: a triangle node index is not a particle");
   // Node -> F-bar elements incidence and patch weights W_a = sum_{f ni a} w_f.
   std::vector<int32_t> inc_start(n_particles + 1, 0);
   std::vector<double> W(n_particles, 0.0);
@@ -126,6 +132,8 @@ void FbarPatches::build(const std::vector<Triangle>& triangles, const std::vecto
 
 FbarKinematics fbar_kinematics(const FbarPatches& patches, std::size_t e, const StepDeformation& d,
                                const std::vector<VolumeChange>& vol, AnalysisType type) {
+  PFEM_ASSERT(e < patches.size() && vol.size() == patches.size(),
+              "fbar_kinematics: element out of range, or not one VolumeChange per element");
   FbarKinematics k;
   const int n = 2 * patches.stencil_size(e);
   const double dim = dimension(type);
@@ -173,6 +181,10 @@ void fbar_force_and_tangent(const FbarPatches& patches, std::size_t e, const Tri
                             const StepDeformation& d, const FbarKinematics& k,
                             const std::vector<VolumeChange>& vol, const Voigt& S, const Mat4& C,
                             AnalysisType type, Eigen::VectorXd& f, Eigen::MatrixXd& K) {
+  PFEM_ASSERT(e < patches.size() && vol.size() == patches.size(),
+              "fbar_force_and_tangent: element out of range, or not one VolumeChange per element");
+  PFEM_ASSERT(k.dL.size() == 2 * patches.stencil_size(e) && k.dJbar.size() == k.dL.size(),
+              "fbar_force_and_tangent: kinematics of another stencil (fbar_kinematics of e?)");
   const double w = g.weight, beta = k.beta, dim = dimension(type);
   const StrainOperator B = strain_operator(g, d, type);
   const Voigt c = stretch_voigt(d, type);

@@ -1,5 +1,7 @@
 #include "pfem/fem/triangle_kernel.hpp"
 
+#include "pfem/common/assert.hpp"
+
 #include <Eigen/LU>
 
 #include <cmath>
@@ -8,6 +10,10 @@ namespace pfem {
 
 TriangleGeometry triangle_geometry(const std::array<Vec2, 3>& X, AnalysisType type,
                                    double thickness) {
+  PFEM_ASSERT(X[0].allFinite() && X[1].allFinite() && X[2].allFinite(),
+              "triangle_geometry: node positions must be finite");
+  PFEM_ASSERT(type == AnalysisType::Axisymmetric || thickness > 0,
+              "triangle_geometry: plane strain needs a thickness > 0");
   TriangleGeometry g;
   const Vec2 e1 = X[1] - X[0], e2 = X[2] - X[0];
   const double twoA = e1.x() * e2.y() - e1.y() * e2.x();
@@ -105,6 +111,8 @@ void kirchhoff_rate_correction(const Voigt& sigma_c, const Voigt& E, Voigt& S, M
 }
 
 Voigt push_forward(const Voigt& S, const StepDeformation& d) {
+  // Callers reject inverted steps (J <= 0, NaN) before they push a stress forward.
+  PFEM_ASSERT(d.J > 0, "push_forward: the step's J must be > 0");
   Mat2 S2;
   S2 << S[0], S[3], S[3], S[1];
   const Mat2 s = d.F * S2 * d.F.transpose() / d.J;

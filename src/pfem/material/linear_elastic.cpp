@@ -1,4 +1,6 @@
 #include "pfem/material/linear_elastic.hpp"
+
+#include "pfem/common/assert.hpp"
 #include "pfem/material/powder_cap.hpp"
 #include "pfem/material/powder_flow.hpp"
 
@@ -8,6 +10,9 @@
 namespace pfem {
 
 Mat4 isotropic_elasticity(double E, double nu) {
+  // The case parser checks the ranges; other callers must stay inside them too.
+  PFEM_ASSERT(std::isfinite(E) && nu > -1 && nu < 0.5,
+              "isotropic_elasticity: E finite and -1 < nu < 0.5");
   const double lambda = E * nu / ((1 + nu) * (1 - 2 * nu));
   const double mu = E / (2 * (1 + nu));
   Mat4 C = Mat4::Zero();
@@ -26,6 +31,7 @@ LinearElastic::LinearElastic(double E, double nu, double density) {
 }
 
 void LinearElastic::update(const MaterialPointInput& in, MaterialPointOutput& out) const {
+  PFEM_ASSERT_MATERIAL_INPUT(in);
   out.S = stress_of(*in.state_n) + C_ * in.E;
   out.tangent = C_;
   out.state = *in.state_n;

@@ -1,8 +1,10 @@
 // The one material-point interface (DESIGN: strategies instead of class explosions).
 #pragma once
+#include "pfem/common/assert.hpp"
 #include "pfem/common/types.hpp"
 #include "pfem/io/case.hpp"
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -16,6 +18,15 @@ struct MaterialPointInput {
   double dt = 0;
   double J = 1;            // volume ratio of the step (for density-dependent models)
 };
+
+// What every Material::update may assume (debug builds check it): a state at t_n, finite like
+// every committed state, a finite strain (inverted steps are rejected before the material) and
+// dt >= 0.
+#define PFEM_ASSERT_MATERIAL_INPUT(in)                                                     \
+  PFEM_ASSERT((in).state_n != nullptr && (in).state_n->allFinite(),                        \
+              "material update: the state at t_n is missing or not finite");               \
+  PFEM_ASSERT((in).E.allFinite() && std::isfinite((in).J) && (in).dt >= 0,                 \
+              "material update: the step strain and J must be finite and dt >= 0")
 
 struct MaterialPointOutput {
   Voigt S;                 // 2nd Piola-Kirchhoff stress relative to t_n

@@ -416,6 +416,7 @@ Return2D PowderCap::return_map(double pt, double qt, double eta_bar_n, double et
 }
 
 void PowderCap::update(const MaterialPointInput& in, MaterialPointOutput& out) const {
+  PFEM_ASSERT_MATERIAL_INPUT(in);
   const StateVec& sn = *in.state_n;
   out.state = sn;
   double eta_bar_n = sn[kInternalOffset + kEtaBar];

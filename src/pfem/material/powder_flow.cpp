@@ -80,6 +80,7 @@ class PowderFlow final : public Material {
 }  // namespace
 
 void PowderFlow::update(const MaterialPointInput& in, MaterialPointOutput& out) const {
+  PFEM_ASSERT_MATERIAL_INPUT(in);
   const StateVec& sn = *in.state_n;
   out.state = sn;
   const Voigt& de = in.E;

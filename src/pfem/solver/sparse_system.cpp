@@ -18,6 +18,13 @@ void SparsePattern::build(const DofMap& dofs, std::size_t n_particles,
 
 void SparsePattern::build(const DofMap& dofs, std::size_t n_particles,
                           const ElementStencils& elements) {
+  PFEM_ASSERT(dofs.eq.size() == 2 * n_particles, "SparsePattern::build: two dofs per particle");
+  PFEM_ASSERT(std::all_of(elements.nodes.begin(), elements.nodes.end(),
+                          [&](int32_t i) { return i >= 0 && std::size_t(i) < n_particles; }),
+              "SparsePattern::build: an element node index is not a particle");
+  PFEM_ASSERT(std::all_of(dofs.eq.begin(), dofs.eq.end(),
+                          [&](int32_t q) { return q >= -1 && q < dofs.n_free; }),
+              "SparsePattern::build: an equation number outside [-1, n_free)");
   n_eq_ = dofs.n_free;
   const std::size_t ne = elements.size();
   // Node adjacency (including the node itself) by counting sort, then sort + unique per node.
@@ -119,6 +126,8 @@ void scatter_add(double* values, const std::array<int32_t, 36>& positions, const
 
 void scatter_add(double* values, const int32_t* positions, const Eigen::MatrixXd& Ke,
                  bool atomic) {
+  PFEM_ASSERT(Ke.rows() == Ke.cols() && Ke.rows() % 2 == 0,
+              "scatter_add: an element matrix is square, two dofs per node");
   const double* k = Ke.data();  // column-major
   const Eigen::Index size = Ke.size();
   if (!atomic) {
@@ -147,6 +156,8 @@ LinearSolver::~LinearSolver() = default;
 
 bool LinearSolver::factorize_and_solve(const SparseMatrix& A, bool symmetric, const VectorX& b,
                                        VectorX& x, bool new_pattern) {
+  PFEM_ASSERT(A.rows() == A.cols() && b.size() == A.rows(),
+              "factorize_and_solve: square matrix and a right-hand side of its size");
   message_.clear();
   if (A.rows() == 0) {
     x.resize(0);

@@ -1,6 +1,7 @@
 // Global sparse system: equation numbering, a compressed pattern built once per mesh, scatter
 // maps per element, and the sparse direct solvers (CHOLMOD for SPD, UMFPACK for non-symmetric).
 #pragma once
+#include "pfem/common/assert.hpp"
 #include "pfem/common/types.hpp"
 
 #include <Eigen/SparseCore>
@@ -19,7 +20,12 @@ using VectorX = Eigen::VectorXd;
 struct DofMap {
   std::vector<int32_t> eq;  // size 2 * n_particles
   int32_t n_free = 0;
-  int32_t of(int32_t particle, int comp) const { return eq[2 * particle + comp]; }
+  int32_t of(int32_t particle, int comp) const {
+    PFEM_ASSERT(particle >= 0 && std::size_t(2 * particle + comp) < eq.size() && comp >= 0 &&
+                    comp < 2,
+                "DofMap::of: particle or component out of range");
+    return eq[2 * particle + comp];
+  }
 };
 
 // Nodes coupled by each element, in compressed form: element k couples (and its element
@@ -29,8 +35,14 @@ struct ElementStencils {
   std::vector<int32_t> start{0};
   std::vector<int32_t> nodes;
   std::size_t size() const { return start.size() - 1; }
-  int count(std::size_t k) const { return start[k + 1] - start[k]; }
-  const int32_t* of(std::size_t k) const { return nodes.data() + start[k]; }
+  int count(std::size_t k) const {
+    PFEM_ASSERT(k < size(), "ElementStencils::count: element out of range");
+    return start[k + 1] - start[k];
+  }
+  const int32_t* of(std::size_t k) const {
+    PFEM_ASSERT(k < size(), "ElementStencils::of: element out of range");
+    return nodes.data() + start[k];
+  }
   void add(const int32_t* first, int n) {
     nodes.insert(nodes.end(), first, first + n);
     start.push_back(static_cast<int32_t>(nodes.size()));
@@ -52,12 +64,20 @@ class SparsePattern {
   int32_t n_eq() const { return n_eq_; }
   std::size_t nnz() const { return rows_.size(); }
   // 3-node elements only: the 36 positions of its 6x6 matrix.
-  const std::array<int32_t, 36>& scatter(std::size_t element) const { return scatter_[element]; }
+  const std::array<int32_t, 36>& scatter(std::size_t element) const {
+    PFEM_ASSERT(element < stencil_.size() && stencil_[element] == 3,
+                "SparsePattern::scatter: not a 3-node element of the pattern");
+    return scatter_[element];
+  }
   // Any element: (2s)^2 positions, s = its stencil size.
   const int32_t* scatter_map(std::size_t element) const {
+    PFEM_ASSERT(element < stencil_.size(), "SparsePattern::scatter_map: element out of range");
     return stencil_[element] == 3 ? scatter_[element].data() : wide_.data() + wide_start_[element];
   }
-  int stencil_size(std::size_t element) const { return stencil_[element]; }
+  int stencil_size(std::size_t element) const {
+    PFEM_ASSERT(element < stencil_.size(), "SparsePattern::stencil_size: element out of range");
+    return stencil_[element];
+  }
   // Zero-valued matrix on this pattern.
   SparseMatrix make_matrix() const;
   // Same compressed structure (then a factorisation's symbolic analysis can be reused).

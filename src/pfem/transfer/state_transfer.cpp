@@ -1,5 +1,7 @@
 #include "pfem/transfer/state_transfer.hpp"
 
+#include "pfem/common/assert.hpp"
+
 #include <algorithm>
 #include <numeric>
 
@@ -9,6 +11,11 @@ void interpolate_to_gauss_points(const std::vector<Triangle>& triangles,
                                  const std::vector<StateVec>& nodal,
                                  std::vector<StateVec>& gauss,
                                  const CategoricalMasks& categorical) {
+  PFEM_ASSERT(nodes_in_range(triangles, nodal.size()),
+              "interpolate_to_gauss_points: a triangle node has no nodal state");
+  PFEM_ASSERT(categorical.empty() || categorical.size() == triangles.size(),
+              "interpolate_to_gauss_points: one categorical mask per triangle");
+  PFEM_ASSERT(all_finite(nodal), "interpolate_to_gauss_points: nodal states must be finite");
   gauss.resize(triangles.size());
 #pragma omp parallel for schedule(static) if (triangles.size() > kParallelMinItems)
   for (std::size_t e = 0; e < triangles.size(); ++e) {
@@ -27,6 +34,10 @@ std::size_t keep_surviving_states(const std::vector<Triangle>& old_triangles,
                                   const std::vector<StateVec>& old_states,
                                   const std::vector<Triangle>& triangles,
                                   std::vector<StateVec>& gauss) {
+  PFEM_ASSERT(old_states.size() == old_triangles.size(),
+              "keep_surviving_states: one old state per old triangle");
+  PFEM_ASSERT(gauss.size() == triangles.size(),
+              "keep_surviving_states: one Gauss state per new triangle");
   std::vector<std::size_t> order(old_triangles.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -49,6 +60,16 @@ void smooth_to_nodes(const std::vector<Triangle>& triangles, const std::vector<d
                      SmoothingMode mode, std::vector<StateVec>& nodal,
                      const CategoricalMasks& categorical) {
   const std::size_t n = nodal.size();
+  const std::size_t ne = triangles.size();
+  PFEM_ASSERT(nodes_in_range(triangles, n), "smooth_to_nodes: a triangle node has no nodal state");
+  PFEM_ASSERT(weights.size() == ne && gauss_new.size() == ne,
+              "smooth_to_nodes: one weight and one new Gauss state per triangle");
+  PFEM_ASSERT(mode == SmoothingMode::Total || gauss_old.size() == ne,
+              "smooth_to_nodes: the incremental mode needs one old Gauss state per triangle");
+  PFEM_ASSERT(categorical.empty() || categorical.size() == ne,
+              "smooth_to_nodes: one categorical mask per triangle");
+  // Rejected increments never reach the smoothing: a non-finite state here is a caller's bug.
+  PFEM_ASSERT(all_finite(gauss_new), "smooth_to_nodes: new Gauss states must be finite");
   std::vector<double> lumped(n, 0.0);
   std::vector<StateVec> projected(n, StateVec::Zero());
   // Serial scatter: it is a small fraction of an increment and keeps the sum order (and so the
