@@ -1,5 +1,6 @@
 #include "pfem/contact/friction_norton_hoff.hpp"
 
+#include "pfem/common/assert.hpp"
 #include "pfem/contact/friction_law.hpp"
 
 #include <algorithm>
@@ -43,6 +44,7 @@ class NortonHoff : public FrictionLaw {
 };
 
 FrictionResponse NortonHoff::respond(const FrictionPoint& pt) const {
+  PFEM_ASSERT(pt.dt > 0, "norton_hoff friction: a rate-type law needs dt > 0");
   FrictionResponse r;
   const double v = pt.slip / pt.dt;
   const double vr = p_.velocity_regularisation;
