@@ -20,15 +20,6 @@ namespace fs = std::filesystem;
 
 constexpr int kExitOk = 0, kExitInput = 2;
 
-std::string escape_text(const std::string& s) {  // literal text for PLplot ('#' is its escape)
-  std::string out;
-  for (char c : s) {
-    out += c;
-    if (c == '#') out += '#';
-  }
-  return out;
-}
-
 bool valid_style(const std::string& s) {
   return s == "line" || s == "points" || s == "line+points";
 }
@@ -110,14 +101,14 @@ PlotSpec spec_from_arguments(const PlotCommandOptions& o) {
       const std::string shown = clash ? file : fs::path(file).filename().string();
       // An empty --label entry keeps the default label (only spec mode's "" hides a curve).
       const bool given = !o.labels.empty() && !o.labels[k].empty();
-      Curve c = curve_from_csv(table, o.x, col, given ? o.labels[k] : escape_text(shown + ":" + col));
+      Curve c = curve_from_csv(table, o.x, col, given ? o.labels[k] : plplot_literal(shown + ":" + col));
       if (!o.styles.empty()) c.style = o.styles.size() == 1 ? o.styles[0] : o.styles[k];
       if (o.sort) sort_curve_by_x(c);
       spec.curves.push_back(std::move(c));
     }
   }
-  spec.xlabel = escape_text(o.x);
-  if (o.y.size() == 1) spec.ylabel = escape_text(o.y[0]);
+  spec.xlabel = plplot_literal(o.x);
+  if (o.y.size() == 1) spec.ylabel = plplot_literal(o.y[0]);
   return spec;
 }
 

@@ -2,6 +2,9 @@
 // §7.2 transfer index per zone and zone-7 inflow, mean chamber density.
 #include "pfem/analysis/regions.hpp"
 
+#include "pfem/geometry/polygon.hpp"
+#include "pfem/io/output_fields.hpp"
+
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 
@@ -12,8 +15,6 @@
 namespace pfem {
 
 namespace {
-
-double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
 struct Box {
   Vec2 lo = Vec2::Constant(std::numeric_limits<double>::infinity());
@@ -34,28 +35,6 @@ Box box_of(const std::vector<Vec2>& p) {
   return b;
 }
 
-// Sutherland-Hodgman step: the part of `in` on the left of (or on) the line a->b.
-void clip_half_plane(const std::vector<Vec2>& in, const Vec2& a, const Vec2& b,
-                     std::vector<Vec2>& out) {
-  out.clear();
-  const std::size_t n = in.size();
-  if (n == 0) return;
-  const Vec2 d = b - a;
-  Vec2 prev = in[n - 1];
-  double s_prev = cross(d, prev - a);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec2& cur = in[i];
-    const double s_cur = cross(d, cur - a);
-    if ((s_cur >= 0) != (s_prev >= 0)) {
-      // The edge crosses the line: its crossing point (s = 0 there).
-      out.push_back(prev + (s_prev / (s_prev - s_cur)) * (cur - prev));
-    }
-    if (s_cur >= 0) out.push_back(cur);
-    prev = cur;
-    s_prev = s_cur;
-  }
-}
-
 AreaMoments triangle_moments(const Vec2& a, const Vec2& b, const Vec2& c) {
   const double area = 0.5 * cross(b - a, c - a);
   return {area, area * (a.x() + b.x() + c.x()) / 3.0};
@@ -66,32 +45,10 @@ AreaMoments clip_moments_into(const std::array<Vec2, 3>& t, const std::vector<Ve
                               std::vector<Vec2>& buf_a, std::vector<Vec2>& buf_b) {
   std::array<Vec2, 3> w = t;
   if (cross(w[1] - w[0], w[2] - w[0]) < 0) std::swap(w[1], w[2]);  // counter-clockwise window
-  clip_half_plane(polygon, w[0], w[1], buf_a);
-  clip_half_plane(buf_a, w[1], w[2], buf_b);
-  clip_half_plane(buf_b, w[2], w[0], buf_a);
+  clip_to_half_plane(polygon, w[0], w[1], buf_a);
+  clip_to_half_plane(buf_a, w[1], w[2], buf_b);
+  clip_to_half_plane(buf_b, w[2], w[0], buf_a);
   return polygon_moments(buf_a);
-}
-
-bool is_convex(const std::vector<Vec2>& p) {
-  const std::size_t n = p.size();
-  for (std::size_t i = 0; i < n; ++i)
-    if (cross(p[(i + 1) % n] - p[i], p[(i + 2) % n] - p[(i + 1) % n]) < 0) return false;
-  return true;
-}
-
-// Closed convex counter-clockwise polygon contains x (no tolerance: used only to skip clipping).
-bool convex_contains(const std::vector<Vec2>& p, const Vec2& x) {
-  const std::size_t n = p.size();
-  for (std::size_t i = 0; i < n; ++i)
-    if (cross(p[(i + 1) % n] - p[i], x - p[i]) < 0) return false;
-  return true;
-}
-
-double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
-  const Vec2 ab = b - a;
-  const double L2 = ab.squaredNorm();
-  const double s = L2 > 0 ? std::clamp((p - a).dot(ab) / L2, 0.0, 1.0) : 0.0;
-  return (p - (a + s * ab)).norm();
 }
 
 }  // namespace
@@ -117,21 +74,6 @@ AreaMoments polygon_moments(const std::vector<Vec2>& p) {
 AreaMoments clip_moments(const std::array<Vec2, 3>& triangle, const std::vector<Vec2>& polygon) {
   std::vector<Vec2> a, b;
   return clip_moments_into(triangle, polygon, a, b);
-}
-
-bool point_in_polygon_tol(const Vec2& x, const std::vector<Vec2>& p, double tol) {
-  const std::size_t n = p.size();
-  bool inside = false;
-  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
-    const Vec2 &a = p[i], &b = p[j];
-    if ((a.y() > x.y()) != (b.y() > x.y()) &&
-        x.x() < a.x() + (x.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y()))
-      inside = !inside;
-  }
-  if (inside) return true;
-  for (std::size_t i = 0; i < n; ++i)
-    if (distance_to_segment(x, p[i], p[(i + 1) % n]) <= tol) return true;
-  return false;
 }
 
 double volume_of(const AreaMoments& m, AnalysisType type, double thickness) {
@@ -295,7 +237,7 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
     } else if (model.analysis == AnalysisType::Axisymmetric) {
       // Only the part at r >= 0 revolves into a volume.
       std::vector<Vec2> half;
-      clip_half_plane(poly[r], Vec2(0, 1), Vec2(0, 0), half);
+      clip_to_half_plane(poly[r], Vec2(0, 1), Vec2(0, 0), half);
       v.volume = volume_of(polygon_moments(half), model.analysis, model.thickness);
     } else {
       v.volume = volume_of(polygon_moments(poly[r]), model.analysis, model.thickness);
@@ -319,7 +261,7 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
       if (model.is_tool_node(int32_t(i)) || !reg.counts(P.body[i]) ||
           !box[r].contains(P.x[i], set.tolerance))
         continue;
-      if (!point_in_polygon_tol(P.x[i], poly[r], set.tolerance)) continue;
+      if (!point_in_polygon(P.x[i], poly[r], set.tolerance)) continue;
       out[r].mass += P.mass[i];
       if (reg.groups.empty()) continue;
       if (!reg.in_tracked[i]) others[r] += P.mass[i];
@@ -328,7 +270,7 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
     for (std::size_t j = 0; j < reg.groups.size(); ++j)
       for (int32_t i : set.groups[size_t(reg.groups[j])].particles)
         if (box[r].contains(P.x[i], set.tolerance) &&
-            point_in_polygon_tol(P.x[i], poly[r], set.tolerance))
+            point_in_polygon(P.x[i], poly[r], set.tolerance))
           group_mass[r][j] += P.mass[i];
   }
 
@@ -391,20 +333,19 @@ std::vector<RegionValues> compute_region_metrics(const RegionSet& set, const Mod
 std::vector<std::string> region_columns(const RegionSet& set) {
   std::vector<std::string> cols;
   for (const auto& r : set.regions)
-    for (const char* s :
-         {"_mass", "_mass_fraction", "_fill_ratio", "_mean_density", "_bulk_density"})
-      cols.push_back(r.name + s);
+    for (const char* s : kRegionColumnSuffixes) cols.push_back(r.name + s);
   for (const auto& g : set.groups)
-    for (int r : g.track) cols.push_back(g.name + "_in_" + set.regions[size_t(r)].name);
+    for (int r : g.track)
+      cols.push_back(group_in_region_column(g.name, set.regions[size_t(r)].name));
   for (const auto& r : set.regions)
-    if (!r.groups.empty()) cols.push_back("others_in_" + r.name);
+    if (!r.groups.empty()) cols.push_back(others_in_region_column(r.name));
   return cols;
 }
 
 std::vector<double> region_column_values(const RegionSet& set,
                                          const std::vector<RegionValues>& values) {
   std::vector<double> out;
-  for (const RegionValues& v : values)
+  for (const RegionValues& v : values)  // in the order of kRegionColumnSuffixes
     out.insert(out.end(),
                {v.mass, v.mass_fraction, v.fill_ratio, v.mean_density, v.bulk_density});
   for (std::size_t g = 0; g < set.groups.size(); ++g)

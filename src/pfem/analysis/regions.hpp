@@ -35,10 +35,6 @@ AreaMoments polygon_moments(const std::vector<Vec2>& polygon);
 // polygon: straight cuts are exact.
 AreaMoments clip_moments(const std::array<Vec2, 3>& triangle, const std::vector<Vec2>& polygon);
 
-// Point in a simple polygon, boundary included: inside by the crossing rule, or within `tol`
-// of an edge.
-bool point_in_polygon_tol(const Vec2& x, const std::vector<Vec2>& polygon, double tol);
-
 // Volume of plane area moments: thickness * A (plane strain) or 2 pi Sx (axisymmetric, revolved
 // about the y axis, Pappus).
 double volume_of(const AreaMoments& m, AnalysisType type, double thickness);

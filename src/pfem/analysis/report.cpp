@@ -3,8 +3,11 @@
 // (docs/output.md) and by io/sweep.cpp (sweep.csv, sweep.json).
 #include "pfem/analysis/report.hpp"
 
+#include "pfem/common/text_escape.hpp"
+#include "pfem/common/text_file.hpp"
 #include "pfem/io/curve_plot.hpp"
 #include "pfem/io/json_reader.hpp"
+#include "pfem/io/output_fields.hpp"
 #include "pfem/io/png_snapshot.hpp"
 
 #include <fmt/format.h>
@@ -34,237 +37,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string read_file_text(const fs::path& p, const std::string& what) {
-  std::ifstream is(p, std::ios::binary);
-  if (!is) throw InputError(p.string() + ": cannot open " + what);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
-
-// ---------------------------------------------------------------- small XML scanning
-
-// Value of attribute `name` in the tag text `tag` ("" if absent), entities decoded.
-std::string xml_attr(const std::string& tag, const std::string& name) {
-  for (std::size_t at = 0; (at = tag.find(name + "=\"", at)) != std::string::npos; ++at) {
-    if (at > 0 && !std::isspace(static_cast<unsigned char>(tag[at - 1]))) continue;
-    const std::size_t v0 = at + name.size() + 2, v1 = tag.find('"', v0);
-    if (v1 == std::string::npos) return "";
-    std::string raw = tag.substr(v0, v1 - v0), out;
-    static const std::pair<const char*, char> kEntities[] = {
-        {"&amp;", '&'}, {"&lt;", '<'}, {"&gt;", '>'}, {"&quot;", '"'}, {"&apos;", '\''}};
-    for (std::size_t i = 0; i < raw.size();) {
-      bool hit = false;
-      for (const auto& [ent, c] : kEntities)
-        if (raw.compare(i, std::strlen(ent), ent) == 0) {
-          out += c, i += std::strlen(ent), hit = true;
-          break;
-        }
-      if (!hit) out += raw[i++];
-    }
-    return out;
-  }
-  return "";
-}
-
-// Base64 decoded group by group, so that separately padded blocks (header, then data) also work.
-std::vector<unsigned char> base64_decode(const std::string& text, std::size_t from, std::size_t to,
-                                         const std::string& where) {
-  auto value = [](char c) -> int {
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    if (c == '+') return 62;
-    if (c == '/') return 63;
-    if (c == '=') return -2;
-    return -1;
-  };
-  std::vector<unsigned char> out;
-  out.reserve((to - from) * 3 / 4);
-  int group[4], n = 0;
-  for (std::size_t i = from; i < to; ++i) {
-    const int v = value(text[i]);
-    if (v == -1) {
-      if (std::isspace(static_cast<unsigned char>(text[i]))) continue;
-      throw InputError(where + ": invalid base64 character");
-    }
-    group[n++] = v;
-    if (n < 4) continue;
-    n = 0;
-    if (group[0] < 0 || group[1] < 0) throw InputError(where + ": bad base64 padding");
-    out.push_back(static_cast<unsigned char>((group[0] << 2) | (group[1] >> 4)));
-    if (group[2] >= 0) out.push_back(static_cast<unsigned char>(((group[1] & 15) << 4) | (group[2] >> 2)));
-    if (group[2] >= 0 && group[3] >= 0)
-      out.push_back(static_cast<unsigned char>(((group[2] & 3) << 6) | group[3]));
-  }
-  if (n != 0) throw InputError(where + ": truncated base64 data");
-  return out;
-}
-
-template <class T>
-void append_as_double(const unsigned char* p, std::size_t count, std::vector<double>& out) {
-  for (std::size_t i = 0; i < count; ++i) {
-    T v;
-    std::memcpy(&v, p + i * sizeof(T), sizeof(T));
-    out.push_back(static_cast<double>(v));
-  }
-}
-
-// The values of one <DataArray> as doubles.
-std::vector<double> data_array_values(const std::string& text, const std::string& tag,
-                                      std::size_t body0, std::size_t body1, bool header64,
-                                      const std::string& where) {
-  const std::string type = xml_attr(tag, "type"), format = xml_attr(tag, "format");
-  std::vector<double> out;
-  if (format == "ascii") {
-    std::istringstream is(text.substr(body0, body1 - body0));
-    double v;
-    while (is >> v) out.push_back(v);
-    return out;
-  }
-  if (format != "binary")
-    throw InputError(where + ": DataArray format '" + format + "' is not supported (binary or ascii)");
-  const std::vector<unsigned char> bytes = base64_decode(text, body0, body1, where);
-  const std::size_t hsize = header64 ? 8 : 4;
-  if (bytes.size() < hsize) throw InputError(where + ": DataArray without its size header");
-  std::uint64_t nbytes = 0;
-  if (header64) {
-    std::memcpy(&nbytes, bytes.data(), 8);
-  } else {
-    std::uint32_t n32 = 0;
-    std::memcpy(&n32, bytes.data(), 4);
-    nbytes = n32;
-  }
-  if (bytes.size() < hsize + nbytes) throw InputError(where + ": DataArray shorter than its header says");
-  const unsigned char* p = bytes.data() + hsize;
-  auto take = [&](auto tag_value) {
-    using T = decltype(tag_value);
-    append_as_double<T>(p, nbytes / sizeof(T), out);
-  };
-  if (type == "Float64") take(double{});
-  else if (type == "Float32") take(float{});
-  else if (type == "Int64") take(std::int64_t{});
-  else if (type == "UInt64") take(std::uint64_t{});
-  else if (type == "Int32") take(std::int32_t{});
-  else if (type == "UInt32") take(std::uint32_t{});
-  else if (type == "Int16") take(std::int16_t{});
-  else if (type == "UInt16") take(std::uint16_t{});
-  else if (type == "Int8") take(std::int8_t{});
-  else if (type == "UInt8") take(std::uint8_t{});
-  else throw InputError(where + ": DataArray type '" + type + "' is not supported");
-  return out;
-}
-
 }  // namespace
-
-bool VtuFrame::scalar(const std::string& name, std::vector<double>& out) const {
-  const auto it = point_fields.find(name);
-  if (it == point_fields.end()) return false;
-  const Field& f = it->second;
-  if (f.n_components == 1) {
-    out = f.values;
-    return true;
-  }
-  if (f.n_components > 3) return false;
-  out.assign(points.size(), 0.0);
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    double s = 0;
-    for (int c = 0; c < f.n_components; ++c) s += f.values[i * f.n_components + c] * f.values[i * f.n_components + c];
-    out[i] = std::sqrt(s);
-  }
-  return true;
-}
-
-VtuFrame read_vtu(const std::string& path) {
-  const std::string text = read_file_text(path, "VTU file");
-  if (text.find("<VTKFile") == std::string::npos || text.find("UnstructuredGrid") == std::string::npos)
-    throw InputError(path + ": not a VTK XML unstructured grid");
-  const std::size_t vtkfile = text.find("<VTKFile");
-  const std::string head = text.substr(vtkfile, text.find('>', vtkfile) - vtkfile);
-  if (!xml_attr(head, "compressor").empty())
-    throw InputError(path + ": compressed VTU files are not supported");
-  const bool header64 = xml_attr(head, "header_type") == "UInt64";
-  const std::size_t piece = text.find("<Piece");
-  if (piece == std::string::npos) throw InputError(path + ": no <Piece>");
-  const std::string piece_tag = text.substr(piece, text.find('>', piece) - piece);
-  const long long n_points = std::atoll(xml_attr(piece_tag, "NumberOfPoints").c_str());
-  // Section of the file each array is in.
-  auto section_of = [&](std::size_t at) -> std::string {
-    std::string best;
-    std::size_t best_pos = 0;
-    for (const char* s : {"<FieldData", "<PointData", "<CellData", "<Points", "<Cells"}) {
-      const std::size_t p = text.rfind(s, at);
-      if (p == std::string::npos) continue;
-      const std::string close = std::string("</") + (s + 1);
-      const std::size_t c = text.find(close, p);
-      if (c != std::string::npos && c < at) continue;  // that section already ended
-      if (p >= best_pos) best_pos = p, best = s + 1;
-    }
-    return best;
-  };
-  VtuFrame f;
-  std::vector<double> connectivity, offsets, types;
-  for (std::size_t at = 0; (at = text.find("<DataArray", at)) != std::string::npos;) {
-    const std::size_t tag_end = text.find('>', at);
-    if (tag_end == std::string::npos) throw InputError(path + ": unterminated <DataArray>");
-    const std::string tag = text.substr(at, tag_end - at);
-    const std::string name = xml_attr(tag, "Name");
-    const std::size_t body1 = text.find("</DataArray>", tag_end);
-    if (body1 == std::string::npos) throw InputError(path + ": unterminated DataArray '" + name + "'");
-    const std::string where = path + ": array '" + name + "'";
-    const std::string section = section_of(at);
-    std::vector<double> values = data_array_values(text, tag, tag_end + 1, body1, header64, where);
-    const int nc = std::max(1, std::atoi(xml_attr(tag, "NumberOfComponents").c_str()));
-    if (section == "FieldData" && name == "TimeValue" && !values.empty()) {
-      f.time = values[0];
-    } else if (section == "Points") {
-      if (values.size() != static_cast<std::size_t>(n_points) * nc)
-        throw InputError(where + ": " + std::to_string(values.size()) + " values for " +
-                         std::to_string(n_points) + " points");
-      for (long long i = 0; i < n_points; ++i) f.points.emplace_back(values[i * nc], nc > 1 ? values[i * nc + 1] : 0.0);
-    } else if (section == "Cells") {
-      if (name == "connectivity") connectivity = std::move(values);
-      else if (name == "offsets") offsets = std::move(values);
-      else if (name == "types") types = std::move(values);
-    } else if (section == "PointData") {
-      if (values.size() != static_cast<std::size_t>(n_points) * nc)
-        throw InputError(where + ": " + std::to_string(values.size()) + " values for " +
-                         std::to_string(n_points) + " points x " + std::to_string(nc));
-      f.point_fields[name] = VtuFrame::Field{nc, std::move(values)};
-    }
-    at = body1;
-  }
-  if (f.points.size() != static_cast<std::size_t>(n_points)) throw InputError(path + ": no <Points>");
-  if (offsets.size() != types.size()) throw InputError(path + ": cell offsets and types differ in length");
-  std::size_t begin = 0;
-  for (std::size_t c = 0; c < types.size(); ++c) {
-    const auto end = static_cast<std::size_t>(offsets[c]);
-    if (end < begin || end > connectivity.size()) throw InputError(path + ": bad cell offsets");
-    auto vertex = [&](std::size_t k) {
-      const double v = connectivity[k];
-      if (v < 0 || v >= static_cast<double>(n_points)) throw InputError(path + ": cell vertex out of range");
-      return static_cast<int32_t>(v);
-    };
-    if (types[c] == 5 && end - begin == 3) f.triangles.push_back({vertex(begin), vertex(begin + 1), vertex(begin + 2)});
-    else if (types[c] == 1 && end - begin == 1) f.vertex_cells.push_back(vertex(begin));
-    begin = end;
-  }
-  return f;
-}
-
-std::vector<PvdEntry> read_pvd(const std::string& path) {
-  const std::string text = read_file_text(path, "PVD file");
-  std::vector<PvdEntry> out;
-  for (std::size_t at = 0; (at = text.find("<DataSet", at)) != std::string::npos; ++at) {
-    const std::string tag = text.substr(at, text.find('>', at) - at);
-    PvdEntry e;
-    e.time = std::strtod(xml_attr(tag, "timestep").c_str(), nullptr);
-    e.file = xml_attr(tag, "file");
-    if (!e.file.empty()) out.push_back(e);
-  }
-  std::stable_sort(out.begin(), out.end(), [](const PvdEntry& a, const PvdEntry& b) { return a.time < b.time; });
-  return out;
-}
 
 // ---------------------------------------------------------------- the `report` section
 
@@ -387,39 +160,19 @@ ReportSpec parse_report_spec(const json& j) {
 
 namespace {
 
-// History columns the driver always writes (docs/output.md, history.csv), not region quantities.
-const std::set<std::string> kBaseColumns = {
-    "increment",        "time",            "dt",
-    "newton_iterations", "residual",       "remeshed",
-    "triangles",        "free_particles",  "total_mass",
-    "mesh_mass",        "kinetic_energy",  "strain_energy",
-    "gravity_potential", "external_work",  "contact_elements",
-    "active_contacts",  "sliding_contacts", "max_penetration",
-    "max_penetration_over_h", "contact_overlaps"};
-
-// summary.json keys of the driver (docs/output.md, summary.json) and the fixed sweep.csv columns.
-const std::set<std::string> kRunKeys = {
-    "case",        "status",       "exit_code",    "wall_s",        "bodies",
-    "cutbacks",    "end_time",     "final_mass",   "final_time",    "free_particles",
-    "increments",  "initial_mass", "message",      "newton_iterations", "particles",
-    "relative_mass_change", "snapshots", "title", "triangles",     "wall_time_s"};
-
-std::string plot_text(const std::string& s) {  // PLplot: '#' starts an escape
-  std::string out;
-  for (char c : s) out += c == '#' ? std::string("##") : std::string(1, c);
-  return out;
+std::set<std::string> set_of(const std::vector<std::string>& names) {
+  return {names.begin(), names.end()};
 }
 
-std::string md_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '|') out += "\\|";
-    else if (c == '*') out += "\\*";
-    else if (c == '\n' || c == '\r') out += ' ';
-    else out += c;
-  }
-  return out;
-}
+// History columns the driver always writes, not region quantities (io/output_fields.hpp).
+const std::set<std::string> kBaseColumns = set_of(history_column_names());
+
+// summary.json keys that describe the run and the fixed sweep.csv columns: not results.
+const std::set<std::string> kRunKeys = [] {
+  std::set<std::string> keys = set_of(summary_run_keys());
+  for (const std::string& c : sweep_run_columns()) keys.insert(c);
+  return keys;
+}();
 
 std::string file_stem(const std::string& s) {
   std::string out;
@@ -481,7 +234,7 @@ class Writer {
       return false;
     }
     res.pictures.push_back(name);
-    md += fmt::format("![{}]({})\n\n{}\n\n", md_escape(caption), name, md_escape(caption));
+    md += fmt::format("![{}]({})\n\n{}\n\n", markdown_escape(caption), name, markdown_escape(caption));
     return true;
   }
 };
@@ -500,7 +253,7 @@ std::optional<Curve> table_curve(const CsvTable& t, const std::string& x, const 
   }
   const auto xs = numeric_column(t, t.column_index(x)), ys = numeric_column(t, t.column_index(y));
   Curve c;
-  c.label = plot_text(label);
+  c.label = plplot_literal(label);
   for (std::size_t i = 0; i < xs.size(); ++i)
     if (std::isfinite(xs[i]) && std::isfinite(ys[i])) c.x.push_back(xs[i]), c.y.push_back(ys[i]);
   if (c.x.empty()) {
@@ -566,7 +319,7 @@ json load_json_or_note(const fs::path& p, std::vector<std::string>& missing, boo
     return nullptr;
   }
   try {
-    return json::parse(read_file_text(p, "file"));
+    return json::parse(read_text_file(p.string(), "file"));
   } catch (const std::exception& e) {
     missing.push_back(p.filename().string() + ": not valid JSON (" + e.what() + ")");
     return nullptr;
@@ -613,7 +366,7 @@ void summary_section(Writer& w, const json& s) {
   w.md += "| | |\n|---|---|\n";
   w.md += "| status | **" + get("status") + "** |\n";
   if (s.contains("message") && s["message"].is_string() && !s["message"].get<std::string>().empty())
-    w.md += "| message | " + md_escape(get("message")) + " |\n";
+    w.md += "| message | " + markdown_escape(get("message")) + " |\n";
   w.md += "| time reached | " + get("final_time") + " s of " + get("end_time") + " s |\n";
   w.md += "| increments | " + get("increments") + " |\n";
   w.md += "| cut-backs | " + get("cutbacks") + " |\n";
@@ -638,12 +391,12 @@ void summary_section(Writer& w, const json& s) {
   if (s.contains("cutback_reasons") && s["cutback_reasons"].is_object() && !s["cutback_reasons"].empty()) {
     w.md += "Rejected increments by cause:\n\n| cause | count |\n|---|---|\n";
     for (const auto& item : s["cutback_reasons"].items())
-      w.md += "| " + md_escape(item.key()) + " | " + json_scalar_text(item.value()) + " |\n";
+      w.md += "| " + markdown_escape(item.key()) + " | " + json_scalar_text(item.value()) + " |\n";
     w.md += "\n";
   }
   if (s.contains("warnings") && s["warnings"].is_array() && !s["warnings"].empty()) {
     w.md += "Warnings:\n\n";
-    for (const auto& x : s["warnings"]) w.md += "- " + md_escape(json_scalar_text(x)) + "\n";
+    for (const auto& x : s["warnings"]) w.md += "- " + markdown_escape(json_scalar_text(x)) + "\n";
     w.md += "\n";
   } else {
     w.md += "No warnings.\n\n";
@@ -655,9 +408,9 @@ void history_plot(Writer& w, const CsvTable& h, const std::string& name, const s
                   const std::string& ylabel, const std::vector<std::string>& cols,
                   const std::vector<std::string>& labels, bool skip_zero, const std::string& style = "line") {
   PlotSpec spec;
-  spec.title = plot_text(title);
+  spec.title = plplot_literal(title);
   spec.xlabel = "time t [s]";
-  spec.ylabel = plot_text(ylabel);
+  spec.ylabel = plplot_literal(ylabel);
   std::vector<std::string> dropped;
   for (std::size_t i = 0; i < cols.size(); ++i) {
     std::vector<std::string> ignore;
@@ -791,9 +544,9 @@ void requested_curves(Writer& w, const fs::path& dir, const ReportSpec& spec) {
     const auto& t = tables[rc.file];
     if (!t) continue;
     PlotSpec ps;
-    ps.title = plot_text(rc.title.empty() ? fmt::format("{} vs {}", fmt::join(rc.y, ", "), rc.x) : rc.title);
-    ps.xlabel = plot_text(rc.xlabel.empty() ? rc.x : rc.xlabel);
-    ps.ylabel = plot_text(rc.ylabel.empty() ? (rc.y.size() == 1 ? rc.y[0] : "") : rc.ylabel);
+    ps.title = plplot_literal(rc.title.empty() ? fmt::format("{} vs {}", fmt::join(rc.y, ", "), rc.x) : rc.title);
+    ps.xlabel = plplot_literal(rc.xlabel.empty() ? rc.x : rc.xlabel);
+    ps.ylabel = plplot_literal(rc.ylabel.empty() ? (rc.y.size() == 1 ? rc.y[0] : "") : rc.ylabel);
     ps.logy = rc.logy;
     std::vector<std::string> notes;
     for (std::size_t i = 0; i < rc.y.size(); ++i) {
@@ -803,7 +556,7 @@ void requested_curves(Writer& w, const fs::path& dir, const ReportSpec& spec) {
     }
     for (auto& n : notes) w.missing(rc.json_path + ": " + n);
     if (ps.curves.empty()) {
-      w.md += fmt::format("*{}: nothing to draw (see Missing).*\n\n", md_escape(rc.title.empty() ? rc.json_path : rc.title));
+      w.md += fmt::format("*{}: nothing to draw (see Missing).*\n\n", markdown_escape(rc.title.empty() ? rc.json_path : rc.title));
       continue;
     }
     w.plot(rc.name.empty() ? (rc.title.empty() ? fmt::format("curve_{}", k) : rc.title) : rc.name, ps,
@@ -828,26 +581,7 @@ std::vector<PvdEntry> run_frames(const fs::path& dir, std::vector<std::string>& 
   missing.push_back("run.pvd: not found, frames taken from vtu/*.vtu");
   for (const auto& e : fs::directory_iterator(dir / "vtu"))
     if (e.path().extension() == ".vtu") {
-      std::ifstream is(e.path(), std::ios::binary);
-      std::string head(8192, '\0');
-      is.read(head.data(), static_cast<std::streamsize>(head.size()));
-      head.resize(static_cast<std::size_t>(is.gcount()));
-      // The TimeValue array comes first; decode just that one.
-      const std::size_t at = head.find("Name=\"TimeValue\"");
-      double t = kNaN;
-      if (at != std::string::npos) {
-        const std::size_t b0 = head.find('>', at) + 1, b1 = head.find("</DataArray>", at);
-        const std::size_t tag0 = head.rfind("<DataArray", at);
-        try {
-          if (b1 != std::string::npos) {
-            const auto v = data_array_values(head, head.substr(tag0, b0 - tag0), b0, b1,
-                                             head.find("header_type=\"UInt64\"") != std::string::npos,
-                                             e.path().string());
-            if (!v.empty()) t = v[0];
-          }
-        } catch (const InputError&) {
-        }
-      }
+      const double t = read_vtu_time(e.path().string());
       if (std::isfinite(t)) out.push_back({t, "vtu/" + e.path().filename().string()});
     }
   std::sort(out.begin(), out.end(), [](const PvdEntry& a, const PvdEntry& b) { return a.time < b.time; });
@@ -957,7 +691,7 @@ void snapshots_section(Writer& w, const fs::path& dir, const ReportSpec& spec, c
     }
     const auto fit = vtus.front().point_fields.find(field);
     const std::string shown_name = fit->second.n_components > 1 ? "|" + field + "|" : field;
-    table += "| " + md_escape(shown_name) + " |";
+    table += "| " + markdown_escape(shown_name) + " |";
     for (std::size_t j = 0; j < vtus.size(); ++j) {
       const VtuFrame& f = vtus[j];
       PngOptions opt;
@@ -990,7 +724,7 @@ void snapshots_section(Writer& w, const fs::path& dir, const ReportSpec& spec, c
       try {
         write_field_png((w.out_ / name).string(), f.points, f.triangles, shown, free, opt);
         w.res.pictures.push_back(name);
-        table += " ![" + md_escape(shown_name) + fmt::format(" at t = {:.4g} s", f.time) + "](" + name + ") |";
+        table += " ![" + markdown_escape(shown_name) + fmt::format(" at t = {:.4g} s", f.time) + "](" + name + ") |";
         any = true;
       } catch (const std::exception& e) {
         w.missing(fmt::format("snapshot {}: {}", name, e.what()));
@@ -1031,12 +765,12 @@ void run_tables(Writer& w, const ReportSpec& spec, const std::optional<CsvTable>
       if (r.x && sweep_x && !same_x(*sweep_x, *r.x)) continue;
       const double v = run_value(h, summary, r.column);
       if (!std::isfinite(v)) w.missing(fmt::format("report.tables[{}]: column '{}' not in history.csv or summary.json", k, r.column));
-      rows += fmt::format("| {} | `{}` | {} | {} | {} |\n", md_escape(r.label), r.column,
+      rows += fmt::format("| {} | `{}` | {} | {} | {} |\n", markdown_escape(r.label), r.column,
                           std::isfinite(v) ? number_text(v) : "missing",
                           r.reference ? number_text(*r.reference) : "–", difference_text(v, r.reference));
     }
     if (rows.empty()) continue;  // every row is about another case of the sweep
-    w.md += "### " + md_escape(t.title.empty() ? fmt::format("Table {}", k + 1) : t.title) + "\n\n";
+    w.md += "### " + markdown_escape(t.title.empty() ? fmt::format("Table {}", k + 1) : t.title) + "\n\n";
     w.md += "| quantity | column | measured | reference | difference |\n|---|---|---|---|---|\n" + rows + "\n";
   }
 }
@@ -1047,7 +781,7 @@ void missing_section(Writer& w) {
     w.md += "Nothing: every requested column, file and picture was found and drawn.\n";
     return;
   }
-  for (const auto& m : w.res.missing) w.md += "- " + md_escape(m) + "\n";
+  for (const auto& m : w.res.missing) w.md += "- " + markdown_escape(m) + "\n";
 }
 
 bool is_run_dir(const fs::path& d) {
@@ -1056,9 +790,7 @@ bool is_run_dir(const fs::path& d) {
 bool is_sweep_dir(const fs::path& d) { return fs::exists(d / "sweep.csv") || fs::exists(d / "sweep.json"); }
 
 void write_markdown(const fs::path& p, const std::string& text) {
-  std::ofstream os(p, std::ios::binary);
-  os << text;
-  if (!os) throw std::runtime_error("cannot write " + p.string());
+  write_text_atomic(p.string(), text);
 }
 
 ReportResult run_report(const fs::path& dir, const fs::path& out, const std::string& heading_note,
@@ -1072,7 +804,7 @@ ReportResult run_report(const fs::path& dir, const fs::path& out, const std::str
   std::string title = spec.title;
   if (title.empty() && resolved.is_object()) title = resolved.value("title", std::string());
   if (title.empty() && summary.is_object()) title = summary.value("title", std::string());
-  w.md += "# Report: " + md_escape(title.empty() ? dir.filename().string() : title) + "\n\n";
+  w.md += "# Report: " + markdown_escape(title.empty() ? dir.filename().string() : title) + "\n\n";
   w.md += "Run folder: `" + dir.string() + "`" + heading_note + ". Files: [summary.json](" +
           fs::relative(dir / "summary.json", out).generic_string() + "), [history.csv](" +
           fs::relative(dir / "history.csv", out).generic_string() + "), [case.resolved.json](" +
@@ -1106,15 +838,15 @@ void sweep_plot(Writer& w, const CsvTable& t, const ReportSweepPlot& sp, const s
                 std::vector<std::string>& notes) {
   auto c = table_curve(t, x, sp.y, sp.label.empty() ? "computed" : sp.label, notes, "sweep.csv");
   if (!c) {
-    w.md += fmt::format("*{}: nothing to draw (see Missing).*\n\n", md_escape(sp.title.empty() ? sp.y : sp.title));
+    w.md += fmt::format("*{}: nothing to draw (see Missing).*\n\n", markdown_escape(sp.title.empty() ? sp.y : sp.title));
     return;
   }
   sort_curve_by_x(*c);
   c->style = "line+points";
   PlotSpec ps;
-  ps.title = plot_text(sp.title.empty() ? sp.y + " vs " + x : sp.title);
-  ps.xlabel = plot_text(sp.xlabel.empty() ? x : sp.xlabel);
-  ps.ylabel = plot_text(sp.ylabel.empty() ? sp.y : sp.ylabel);
+  ps.title = plplot_literal(sp.title.empty() ? sp.y + " vs " + x : sp.title);
+  ps.xlabel = plplot_literal(sp.xlabel.empty() ? x : sp.xlabel);
+  ps.ylabel = plplot_literal(sp.ylabel.empty() ? sp.y : sp.ylabel);
   ps.curves.push_back(*c);
   // Reference bands as I-shaped bars at their x, between min and max; an open end has no cap
   // and runs to the edge of the frame, whose y range covers the data and every band bound.
@@ -1133,7 +865,7 @@ void sweep_plot(Writer& w, const CsvTable& t, const ReportSweepPlot& sp, const s
     const ReportBand& b = sp.bands[k];
     const double lo = b.min ? *b.min : y0, hi = b.max ? *b.max : y1;
     Curve bar;
-    bar.label = k == 0 ? plot_text(sp.band_label) : "";
+    bar.label = k == 0 ? plplot_literal(sp.band_label) : "";
     bar.colour = 1;
     if (b.min) bar.x.insert(bar.x.end(), {b.x - cap, b.x + cap, b.x}), bar.y.insert(bar.y.end(), {lo, lo, lo});
     else bar.x.push_back(b.x), bar.y.push_back(lo);
@@ -1147,7 +879,7 @@ void sweep_plot(Writer& w, const CsvTable& t, const ReportSweepPlot& sp, const s
   w.plot(sp.name.empty() ? "sweep_" + sp.y : sp.name, ps, caption);
   // The numbers next to the picture.
   if (!sp.bands.empty()) {
-    w.md += fmt::format("| {} | {} | {} range | inside |\n|---|---|---|---|\n", md_escape(x), md_escape(sp.y), md_escape(sp.band_label));
+    w.md += fmt::format("| {} | {} | {} range | inside |\n|---|---|---|---|\n", markdown_escape(x), markdown_escape(sp.y), markdown_escape(sp.band_label));
     for (const ReportBand& b : sp.bands) {
       double v = kNaN;
       for (std::size_t i = 0; i < c->x.size(); ++i)
@@ -1186,7 +918,7 @@ ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
   const ReportSpec spec = spec_or_note(report, w.res.missing);
   const std::string name = sj.is_object() ? sj.value("name", dir.filename().string()) : dir.filename().string();
   w.res.sweep = true;
-  w.md += "# Sweep report: " + md_escape(spec.title.empty() ? name : spec.title) + "\n\n";
+  w.md += "# Sweep report: " + markdown_escape(spec.title.empty() ? name : spec.title) + "\n\n";
   w.md += fmt::format("Sweep folder: `{}`; sweep variable(s): {}. Combined table: [sweep.csv]({}), [sweep.md]({}).\n\n",
                       dir.string(), variables.empty() ? "unknown" : "`" + fmt::format("{}", fmt::join(variables, "`, `")) + "`",
                       fs::relative(dir / "sweep.csv", out).generic_string(),
@@ -1212,12 +944,14 @@ ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
   if (t) {
     std::vector<std::string> cols = {"case"};
     for (const auto& v : variables) cols.push_back(v);
-    for (const char* c : {"status", "exit_code", "wall_s", "increments", "cutbacks"})
+    std::vector<std::string> run_cols = sweep_run_columns();
+    run_cols.insert(run_cols.end(), {"increments", "cutbacks"});
+    for (const std::string& c : run_cols)
       if (has_column(*t, c)) cols.push_back(c);
     for (const auto& sp : spec.sweep_plots)
       if (has_column(*t, sp.y) && std::find(cols.begin(), cols.end(), sp.y) == cols.end()) cols.push_back(sp.y);
     w.md += "|";
-    for (const auto& c : cols) w.md += " " + md_escape(c) + " |";
+    for (const auto& c : cols) w.md += " " + markdown_escape(c) + " |";
     w.md += "\n|";
     for (std::size_t i = 0; i < cols.size(); ++i) w.md += "---|";
     w.md += "\n";
@@ -1232,7 +966,7 @@ ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
         const double d = to_number(v);
         if (std::isfinite(d) && v.size() > 8) v = number_text(d);
         if (c == "case" && case_links.count(v)) v = "[" + v + "](" + case_links[v] + ")";
-        w.md += " " + md_escape(v) + " |";
+        w.md += " " + markdown_escape(v) + " |";
       }
       w.md += "\n";
     }
@@ -1265,9 +999,9 @@ ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
       }
       for (const ColumnGroup& g : group_by_suffix(rest)) {
         PlotSpec ps;
-        ps.title = plot_text("final " + g.suffix + " vs " + variables[0]);
-        ps.xlabel = plot_text(variables[0]);
-        ps.ylabel = plot_text(g.suffix);
+        ps.title = plplot_literal("final " + g.suffix + " vs " + variables[0]);
+        ps.xlabel = plplot_literal(variables[0]);
+        ps.ylabel = plplot_literal(g.suffix);
         for (std::size_t i = 0; i < g.columns.size(); ++i) {
           auto c = table_curve(*t, variables[0], g.columns[i], g.columns.size() > 1 ? g.labels[i] : "", notes, "sweep.csv");
           if (!c) continue;
@@ -1289,13 +1023,13 @@ ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
     w.md += "## Tables\n\n";
     for (std::size_t k = 0; k < spec.tables.size(); ++k) {
       const ReportTable& tb = spec.tables[k];
-      w.md += "### " + md_escape(tb.title.empty() ? fmt::format("Table {}", k + 1) : tb.title) + "\n\n";
+      w.md += "### " + markdown_escape(tb.title.empty() ? fmt::format("Table {}", k + 1) : tb.title) + "\n\n";
       w.md += "| quantity | case | measured | reference | difference |\n|---|---|---|---|---|\n";
       for (const ReportTableRow& r : tb.rows) {
         if (!t) break;
         if (!has_column(*t, r.column)) {
           w.missing(fmt::format("report.tables[{}]: column '{}' not in sweep.csv", k, r.column));
-          w.md += fmt::format("| {} | – | missing | {} | – |\n", md_escape(r.label), r.reference ? number_text(*r.reference) : "–");
+          w.md += fmt::format("| {} | – | missing | {} | – |\n", markdown_escape(r.label), r.reference ? number_text(*r.reference) : "–");
           continue;
         }
         bool matched = false;
@@ -1304,13 +1038,13 @@ ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
           if (r.x && !same_x(xv, *r.x)) continue;
           matched = true;
           const double v = to_number(row[t->column_index(r.column)]);
-          w.md += fmt::format("| {} | {} | {} | {} | {} |\n", md_escape(r.label), md_escape(row[0]),
+          w.md += fmt::format("| {} | {} | {} | {} | {} |\n", markdown_escape(r.label), markdown_escape(row[0]),
                               std::isfinite(v) ? number_text(v) : "missing",
                               r.reference ? number_text(*r.reference) : "–", difference_text(v, r.reference));
         }
         if (!matched) {
           w.missing(fmt::format("report.tables[{}]: no case with {} = {}", k, variables.empty() ? "x" : variables[0], number_text(*r.x)));
-          w.md += fmt::format("| {} | {} = {} | no such case | {} | – |\n", md_escape(r.label),
+          w.md += fmt::format("| {} | {} = {} | no such case | {} | – |\n", markdown_escape(r.label),
                               variables.empty() ? "x" : variables[0], number_text(*r.x),
                               r.reference ? number_text(*r.reference) : "–");
         }

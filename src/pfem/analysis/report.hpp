@@ -5,6 +5,7 @@
 // so new history.csv columns (`<region>_<quantity>`) are plotted without code changes.
 #pragma once
 #include "pfem/common/types.hpp"
+#include "pfem/io/vtu_reader.hpp"  // VtuFrame, read_vtu, read_pvd: the run's files read back
 
 #include <nlohmann/json.hpp>
 
@@ -15,34 +16,6 @@
 #include <vector>
 
 namespace pfem {
-
-// ---------------------------------------------------------------- reading the run's files back
-
-// One .vtu frame as io/vtk_writer.cpp writes it (binary base64 arrays with a UInt64 header; ASCII
-// arrays are read too): points (z dropped), triangles, vertex cells and point fields.
-struct VtuFrame {
-  double time = 0;                           // field data TimeValue (0 if absent)
-  std::vector<Vec2> points;
-  std::vector<Triangle> triangles;           // VTK_TRIANGLE cells
-  std::vector<int32_t> vertex_cells;         // VTK_VERTEX cells (free particles, tool nodes)
-  struct Field {
-    int n_components = 1;
-    std::vector<double> values;              // n_points x n_components
-  };
-  std::map<std::string, Field> point_fields;
-  // Nodal scalar by name: the field itself, or the Euclidean norm of a 2/3-component vector.
-  // Returns false if there is no such field or it is a tensor.
-  bool scalar(const std::string& name, std::vector<double>& out) const;
-};
-
-// Throws InputError "<path>: ..." for a missing file or a file it cannot make sense of.
-VtuFrame read_vtu(const std::string& path);
-
-struct PvdEntry {
-  double time = 0;
-  std::string file;                          // as written in the .pvd (relative to its folder)
-};
-std::vector<PvdEntry> read_pvd(const std::string& path);
 
 // ---------------------------------------------------------------- the `report` section
 

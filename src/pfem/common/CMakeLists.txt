@@ -1,2 +1,2 @@
 # Sources of the common stage.
-target_sources(pfem PRIVATE)
+target_sources(pfem PRIVATE text_escape.cpp text_file.cpp)

@@ -2,6 +2,7 @@
 
 #include "pfem/geometry/alpha_shape_mesh.hpp"
 #include "pfem/geometry/constrained_delaunay.hpp"
+#include "pfem/geometry/polygon.hpp"
 #include "pfem/geometry/segment_grid.hpp"
 
 #include <algorithm>
@@ -158,14 +159,10 @@ std::vector<InterfaceElement> build_contact_interface(const InterfaceInput& in,
     grid.near(x, r, [&](int32_t k) {
       if (edge_entity[k] != ent) return;
       const Vec2 a = X[all_edges[k][0]], b = X[all_edges[k][1]];
-      const Vec2 d = b - a;
-      const double L2 = d.squaredNorm();
-      if (!(L2 > 0)) return;
-      const double s = (x - a).dot(d) / L2;
-      const Vec2 c = a + std::clamp(s, 0.0, 1.0) * d;
-      const double dist = (x - c).norm();
-      if (dist > pr.distance || (dist == pr.distance && pr.edge >= 0)) return;
-      pr.edge = k, pr.distance = dist, pr.s = s, pr.at = c;
+      if (!((b - a).squaredNorm() > 0)) return;
+      const SegmentProjection q = project_on_segment(x, a, b);
+      if (q.distance > pr.distance || (q.distance == pr.distance && pr.edge >= 0)) return;
+      pr.edge = k, pr.distance = q.distance, pr.s = q.t, pr.at = q.at;
     });
     if (pr.edge < 0) return pr;
     const auto& e = all_edges[pr.edge];

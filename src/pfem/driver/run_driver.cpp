@@ -1,7 +1,9 @@
 #include "pfem/driver/run_driver.hpp"
 
 #include "pfem/analysis/regions.hpp"
+#include "pfem/common/text_file.hpp"
 #include "pfem/fem/triangle_kernel.hpp"
+#include "pfem/io/output_fields.hpp"
 #include "pfem/io/png_snapshot.hpp"
 #include "pfem/io/vtk_writer.hpp"
 #include "pfem/model/model.hpp"
@@ -76,17 +78,6 @@ double nodal_quantity(const Simulation& sim, const std::string& q, int32_t i) {
   return std::nan("");
 }
 
-// Writes text to path atomically (tmp + rename).
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) throw std::runtime_error("cannot write " + tmp.string());
-    f << text;
-  }
-  fs::rename(tmp, path);
-}
-
 class RunWriter {
  public:
   RunWriter(const CaseConfig& config, const RunOptions& options, const Simulation& sim)
@@ -99,17 +90,15 @@ class RunWriter {
     for (const char* sub : {"vtu", "png"})
       if (fs::exists(dir_ / sub))
         for (auto& entry : fs::directory_iterator(dir_ / sub)) fs::remove(entry.path());
-    write_text_atomic(dir_ / "case.resolved.json", config.resolved.dump(2) + "\n");
+    write_text_atomic((dir_ / "case.resolved.json").string(), config.resolved.dump(2) + "\n");
     pvd_ = std::make_unique<PvdCollection>((dir_ / "run.pvd").string());
     history_.open(dir_ / "history.csv");
     if (!history_) throw std::runtime_error("cannot write " + (dir_ / "history.csv").string());
-    history_ << "increment,time,dt,newton_iterations,residual,remeshed,triangles,free_particles,"
-                "total_mass,mesh_mass,kinetic_energy,strain_energy,gravity_potential,"
-                "external_work";
-    history_ << ",contact_elements,active_contacts,sliding_contacts,max_penetration,"
-                "max_penetration_over_h,contact_overlaps";
+    // Header from the shared list; history_row writes the values in the same order.
+    const char* sep = "";
+    for (const OutputName& c : kHistoryColumns) history_ << sep << c.name, sep = ",";
     merging_ = config.remesh.merge_distance > 0;
-    if (merging_) history_ << ",merged_particles";
+    if (merging_) history_ << "," << kMergedParticlesColumn.name;
     for (std::size_t k = 0; k < sim.model().dirichlet.size(); ++k)
       history_ << fmt::format(",bc{}_fx,bc{}_fy", k, k);
     for (const Tool& t : sim.model().tools)
@@ -177,8 +166,7 @@ class RunWriter {
       std::copy(t, t + 9, stress.values.begin() + 9 * i);
     }
     snap.point_fields.push_back(std::move(stress));
-    for (const char* name : {"von_mises", "pressure", "density", "body", "boundary", "mass", "h",
-                             "contact_pressure"}) {
+    for (const std::string& name : vtu_scalar_fields()) {
       FieldData f{name, 1, {}};
       nodal_scalar_field(sim, name, f.values);
       snap.point_fields.push_back(std::move(f));
@@ -186,7 +174,8 @@ class RunWriter {
     FieldData free_flag{"free", 1, std::vector<double>(n)};
     for (std::size_t i = 0; i < n; ++i) free_flag.values[i] = P.is_free[i];
     snap.point_fields.push_back(std::move(free_flag));
-    if (regions_.has_groups()) snap.point_fields.push_back({"group", 1, regions_.group_field()});
+    if (regions_.has_groups())
+      snap.point_fields.push_back({kGroupField.name, 1, regions_.group_field()});
     // Relative density eta = rho / rho_ref and the internal variables the materials name (e.g.
     // eta_bar and the active zone of the powder models); 0 where a particle's material does not
     // have that variable, and at tool nodes.
@@ -239,7 +228,7 @@ class RunWriter {
     if (config_.output.png) {
       const PngConfig& pc = config_.output.png_options;
       std::vector<double> field;
-      if (pc.field == "group")
+      if (pc.field == kGroupField.name)
         field = regions_.has_groups() ? regions_.group_field()
                                       : std::vector<double>(P.size(), -1.0);
       else
@@ -317,7 +306,7 @@ class RunWriter {
                           {"solve", t.solve},       {"transfer", t.transfer},
                           {"output", t.output}};
     regions_.add_summary(j, sim.model(), sim.triangles(), sim.gauss_state(), &sim.moving_masses());
-    write_text_atomic(dir_ / "summary.json", j.dump(2) + "\n");
+    write_text_atomic((dir_ / "summary.json").string(), j.dump(2) + "\n");
   }
 
  private:

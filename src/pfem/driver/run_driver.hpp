@@ -40,8 +40,8 @@ using IncrementObserver = std::function<void(const Simulation&, const StepReport
 RunResult run_simulation(const CaseConfig& config, const RunOptions& options,
                          const IncrementObserver& observer = {});
 
-// Scalar nodal fields by name (for probes and PNG): ux uy vx vy x y sxx syy szz sxy von_mises
-// pressure density (g/cm^3) body boundary mass h. Returns false for an unknown name.
+// Scalar nodal fields by name (for probes, PNG and VTU): the kNodalQuantities of
+// io/output_fields.hpp. Returns false for an unknown name.
 bool nodal_scalar_field(const Simulation& sim, const std::string& name, std::vector<double>& out);
 double probe_value(const Simulation& sim, const Probe& probe);
 

@@ -1,5 +1,7 @@
 #include "pfem/fem/triangle_kernel.hpp"
 
+#include "pfem/geometry/polygon.hpp"
+
 #include <Eigen/LU>
 
 #include <cmath>
@@ -10,7 +12,7 @@ TriangleGeometry triangle_geometry(const std::array<Vec2, 3>& X, AnalysisType ty
                                    double thickness) {
   TriangleGeometry g;
   const Vec2 e1 = X[1] - X[0], e2 = X[2] - X[0];
-  const double twoA = e1.x() * e2.y() - e1.y() * e2.x();
+  const double twoA = cross(e1, e2);
   g.area = 0.5 * twoA;
   // dN_a/dX = (y_b - y_c, x_c - x_b) / 2A for (a, b, c) cyclic.
   for (int a = 0; a < 3; ++a) {

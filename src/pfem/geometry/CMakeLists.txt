@@ -1,1 +1,1 @@
-target_sources(pfem PRIVATE alpha_shape_mesh.cpp constrained_delaunay.cpp wall_overlap.cpp)
+target_sources(pfem PRIVATE alpha_shape_mesh.cpp constrained_delaunay.cpp polygon.cpp wall_overlap.cpp)

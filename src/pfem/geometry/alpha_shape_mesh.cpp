@@ -3,6 +3,8 @@
 // over CGAL's faces and flat arrays, so the pipeline costs little more than the insertion.
 #include "pfem/geometry/alpha_shape_mesh.hpp"
 
+#include "pfem/geometry/polygon.hpp"
+
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_data_structure_2.h>
@@ -39,8 +41,6 @@ void insert_cloud(const std::vector<Vec2>& points, Delaunay& dt) {
     input.emplace_back(CgalPoint(points[i].x(), points[i].y()), static_cast<int32_t>(i));
   dt.insert(input.begin(), input.end());
 }
-
-double cross2(const Vec2& u, const Vec2& v) { return u.x() * v.y() - u.y() * v.x(); }
 
 // Local spacing for a 1D (collinear) triangulation: there are edges but no faces. Rare, so the
 // generic CGAL edge iterator is good enough here.
@@ -161,7 +161,7 @@ std::vector<std::vector<int32_t>> chain_loops(const std::vector<Vec2>& points,
     const Vec2 d_in = points[v] - points[came_from];
     auto left_turn = [&](int32_t e) {  // signed turn angle in (-pi, pi], + = left
       const Vec2 d_out = points[edges[e][1]] - points[v];
-      return std::atan2(cross2(d_in, d_out), d_in.dot(d_out));
+      return std::atan2(cross(d_in, d_out), d_in.dot(d_out));
     };
     double best_turn = left_turn(best);
     for (++k; k < n_edges && sorted_source[k] == v; ++k) {
@@ -273,7 +273,7 @@ int32_t label_components(std::vector<int32_t>& parent) {
 double circumradius(const Vec2& a, const Vec2& b, const Vec2& c) {
   const Vec2 ab = b - a;
   const Vec2 ac = c - a;
-  const double twice_area = std::abs(cross2(ab, ac));
+  const double twice_area = std::abs(cross(ab, ac));
   if (twice_area == 0.0) return std::numeric_limits<double>::infinity();
   // R = |ab| |ac| |bc| / (4 * area)
   return ab.norm() * ac.norm() * (c - b).norm() / (2.0 * twice_area);
@@ -309,7 +309,7 @@ void extract_boundary(const std::vector<Vec2>& points, BodyMesh& mesh) {
         continue;
       }
       if (!orientation_known) {
-        ccw = cross2(points[tri[1]] - points[tri[0]], points[tri[2]] - points[tri[0]]) >= 0.0;
+        ccw = cross(points[tri[1]] - points[tri[0]], points[tri[2]] - points[tri[0]]) >= 0.0;
         orientation_known = true;
       }
       const int32_t a = tri[e];
@@ -466,7 +466,7 @@ BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShap
     const Vec2& b = point[tri[1]];
     const Vec2& c = point[tri[2]];
     const double h_tri = (work[tri[0]].h_sum + work[tri[1]].h_sum + work[tri[2]].h_sum) / 3.0;
-    const double twice_area = cross2(b - a, c - a);
+    const double twice_area = cross(b - a, c - a);
     // r = |ab| |ac| |bc| / (2 * twice_area) <= alpha h, squared to avoid the square roots.
     const double r_limit = params.alpha * h_tri * 2.0 * twice_area;
     const bool keep = twice_area > 0.0 &&

@@ -1,2 +1,2 @@
 target_sources(pfem PRIVATE case.cpp json_reader.cpp vtk_writer.cpp png_snapshot.cpp curve_plot.cpp sweep.cpp
-  regions_config.cpp)
+  regions_config.cpp base64.cpp vtu_reader.cpp output_fields.cpp)

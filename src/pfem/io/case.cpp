@@ -6,7 +6,9 @@
 // (material names, body names, end_time) are known when they are needed.
 #include "pfem/io/case.hpp"
 
+#include "pfem/geometry/polygon.hpp"
 #include "pfem/io/json_reader.hpp"
+#include "pfem/io/output_fields.hpp"
 #include "pfem/io/regions_config.hpp"
 
 #include <algorithm>
@@ -107,38 +109,6 @@ std::vector<Vec2> as_outline(const json& v, const std::string& path, bool closed
   return pts;
 }
 
-// Twice the signed area (> 0: counter-clockwise).
-double twice_signed_area(const std::vector<Vec2>& p) {
-  double a = 0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    const Vec2& q = p[i];
-    const Vec2& r = p[(i + 1) % p.size()];
-    a += q.x() * r.y() - r.x() * q.y();
-  }
-  return a;
-}
-
-// Orientation of c relative to the line a->b: +1 left, -1 right, 0 on it (within `eps`).
-int orientation(const Vec2& a, const Vec2& b, const Vec2& c, double eps) {
-  const double d = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-  return d > eps ? 1 : (d < -eps ? -1 : 0);
-}
-
-// c (collinear with a-b) lies within the segment's bounding box.
-bool within(const Vec2& a, const Vec2& b, const Vec2& c, double tol) {
-  return c.x() >= std::min(a.x(), b.x()) - tol && c.x() <= std::max(a.x(), b.x()) + tol &&
-         c.y() >= std::min(a.y(), b.y()) - tol && c.y() <= std::max(a.y(), b.y()) + tol;
-}
-
-bool segments_meet(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2, double eps,
-                   double tol) {
-  const int d1 = orientation(q1, q2, p1, eps), d2 = orientation(q1, q2, p2, eps);
-  const int d3 = orientation(p1, p2, q1, eps), d4 = orientation(p1, p2, q2, eps);
-  if (d1 * d2 < 0 && d3 * d4 < 0) return true;  // proper crossing
-  return (d1 == 0 && within(q1, q2, p1, tol)) || (d2 == 0 && within(q1, q2, p2, tol)) ||
-         (d3 == 0 && within(p1, p2, q1, tol)) || (d4 == 0 && within(p1, p2, q2, tol));
-}
-
 // Rejects a closed outline whose edges cross, touch or fold back onto each other, then one that
 // encloses no area or runs clockwise.
 void check_closed_outline(const std::vector<Vec2>& p, const std::string& path) {
@@ -147,22 +117,8 @@ void check_closed_outline(const std::vector<Vec2>& p, const std::string& path) {
   for (const Vec2& q : p) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
   const double size = (hi - lo).norm();
   const double eps = 1e-12 * size * size, tol = 1e-12 * size;
-  auto edge = [&](size_t i) {
-    return "edge " + std::to_string(i) + "-" + std::to_string((i + 1) % n);
-  };
-  for (size_t i = 0; i < n; ++i) {
-    // adjacent edge i+1 folding back along edge i (a zero-angle spike)
-    const Vec2 &a = p[i], &b = p[(i + 1) % n], &c = p[(i + 2) % n];
-    if (orientation(a, b, c, eps) == 0 && (b - a).dot(c - b) < 0)
-      fail(path, "closed outline intersects itself: " + edge((i + 1) % n) + " folds back onto " +
-                     edge(i));
-    for (size_t j = i + 2; j < n; ++j) {
-      if (i == 0 && j == n - 1) continue;  // adjacent through point 0
-      if (segments_meet(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n], eps, tol))
-        fail(path, "closed outline intersects itself: " + edge(i) + " meets " + edge(j) +
-                       " (points are numbered from 0)");
-    }
-  }
+  if (const PolygonDefect d = find_polygon_defect(p, eps, tol, false))
+    fail(path, defect_message(d, n, "closed outline"));
   const double area2 = twice_signed_area(p);
   if (std::fabs(area2) <= eps) fail(path, "closed outline encloses no area");
   if (area2 < 0)
@@ -176,13 +132,10 @@ int side_of_polyline(const Vec2& x, const std::vector<Vec2>& p) {
   double best = kInf, best_s = 0;
   size_t best_i = 0;
   for (size_t i = 0; i + 1 < p.size(); ++i) {
-    const Vec2 d = p[i + 1] - p[i];
-    const double s = std::clamp((x - p[i]).dot(d) / d.squaredNorm(), 0.0, 1.0);
-    const double dist = (p[i] + s * d - x).norm();
-    if (dist < best) best = dist, best_i = i, best_s = s;
+    const SegmentProjection q = project_on_segment(x, p[i], p[i + 1]);
+    if (q.distance < best) best = q.distance, best_i = i, best_s = std::clamp(q.t, 0.0, 1.0);
   }
   auto sign = [](double v) { return v > 0 ? 1 : (v < 0 ? -1 : 0); };
-  auto cross = [](const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); };
   if (best_s > 0 && best_s < 1) return sign(cross(p[best_i + 1] - p[best_i], x - p[best_i]));
   const size_t v = best_s <= 0 ? best_i : best_i + 1;
   if (v == 0 || v + 1 == p.size()) return 0;
@@ -842,9 +795,6 @@ void parse_initial_conditions(Node& root, CaseConfig& c, const Context& ctx) {
   }
 }
 
-const std::vector<std::string> kProbeQuantities = {"ux",  "uy",  "vx",  "vy",        "x",
-                                                   "y",   "sxx", "syy", "szz",       "sxy",
-                                                   "von_mises", "pressure", "density"};
 
 void parse_output(Node n, OutputConfig& o, const Context& ctx) {
   o.every = static_cast<int>(n.integer_or("every", 1, 1, INT_MAX));
@@ -854,11 +804,8 @@ void parse_output(Node n, OutputConfig& o, const Context& ctx) {
     o.png = true;
     Node p = n.child("png");
     PngConfig& po = o.png_options;
-    // The scalar fields the snapshot renderer can colour by (run_driver.cpp nodal_quantity).
-    static const std::vector<std::string> kPngFields = {
-        "ux",       "uy",   "vx",   "vy",       "x",        "y",    "sxx",
-        "syy",      "szz",  "sxy",  "von_mises", "pressure", "density", "body",
-        "boundary", "mass", "h",    "contact_pressure", "group"};
+    // The scalar fields the snapshot renderer can colour by (io/output_fields.hpp).
+    static const std::vector<std::string> kPngFields = png_fields();
     po.field = p.choice_or("field", po.field, kPngFields);
     po.width = static_cast<int>(p.integer_or("width", po.width, 16, 20000));
     po.height = static_cast<int>(p.integer_or("height", po.height, 16, 20000));
@@ -886,6 +833,7 @@ void parse_output(Node n, OutputConfig& o, const Context& ctx) {
     pr.json_path = p.path();
     pr.name = p.text("name");
     if (!names.insert(pr.name).second) fail(p.at("name"), "duplicate probe name '" + pr.name + "'");
+    static const std::vector<std::string> kProbeQuantities = probe_quantities();
     pr.quantity = p.choice("quantity", kProbeQuantities);
     pr.select = parse_selection(p, "select", ctx);
     p.finish();

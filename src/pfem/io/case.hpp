@@ -3,6 +3,7 @@
 // case file and stored here in tonne/mm^3; gravity in mm/s^2.
 #pragma once
 #include "pfem/common/types.hpp"
+#include "pfem/geometry/polygon.hpp"  // point_segment_distance (SpacingField)
 
 #include <nlohmann/json.hpp>
 #include <algorithm>
@@ -57,15 +58,9 @@ struct SpacingField {
   static constexpr double gentle_growth = 0.3;
   static constexpr double max_growth = 1.0;
 
-  static double segment_distance(const Vec2& x, const Vec2& p, const Vec2& q) {
-    const Vec2 pq = q - p;
-    const double len2 = pq.squaredNorm();
-    const double t = len2 > 0 ? std::clamp((x - p).dot(pq) / len2, 0.0, 1.0) : 0.0;
-    return (x - (p + t * pq)).norm();
-  }
   double distance(const Vec2& x) const {
-    double d = segment_distance(x, a, b);
-    for (const auto& s : more) d = std::min(d, segment_distance(x, s[0], s[1]));
+    double d = point_segment_distance(x, a, b);
+    for (const auto& s : more) d = std::min(d, point_segment_distance(x, s[0], s[1]));
     return d;
   }
   double at(const Vec2& x) const { return std::min(max, min + growth * distance(x)); }

@@ -35,15 +35,6 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Text helpers
 
-std::string escape_plplot(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    out += c;
-    if (c == '#') out += '#';
-  }
-  return out;
-}
-
 bool is_blank(char c) { return c == ' ' || c == '\t'; }
 
 std::string trim(const std::string& s) {
@@ -630,6 +621,15 @@ void draw(const std::string& path, const PlotSpec& spec) {
 
 }  // namespace
 
+std::string plplot_literal(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    out += c;
+    if (c == '#') out += '#';
+  }
+  return out;
+}
+
 void write_curve_png(const std::string& path, const PlotSpec& spec) {
   validate(path, spec);
 #ifndef PFEM_HAVE_PLPLOT
@@ -788,7 +788,7 @@ Curve curve_from_csv(const CsvTable& table, const std::string& xcol, const std::
   Curve c;
   // Only a missing label gets the default: "" is a request to leave the curve unlisted.
   c.label = label ? *label
-                  : escape_plplot(std::filesystem::path(table.path).filename().string() + ":" + ycol);
+                  : plplot_literal(std::filesystem::path(table.path).filename().string() + ":" + ycol);
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
     const auto x = parse_cell(table, r, ix);
     const auto y = parse_cell(table, r, iy);

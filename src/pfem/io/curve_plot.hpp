@@ -28,6 +28,9 @@ struct PlotSpec {
   int width = 900, height = 650;     // pixels
 };
 
+// s as literal PLplot text: every '#' doubled.
+std::string plplot_literal(const std::string& s);
+
 // Draws the curves with a framed box, ticks, a light grid, axis labels, title and a legend that
 // is put in the corner of the plot where it covers the least data (below the plot if every corner
 // is crowded). Each call uses its own PLplot stream and restores the caller's current stream, so

@@ -1,12 +1,12 @@
 // JSON reading helpers shared by the input parsers (see json_reader.hpp).
 #include "pfem/io/json_reader.hpp"
 
+#include "pfem/common/text_file.hpp"
+
 #include <fmt/format.h>
 
 #include <cctype>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 namespace pfem::json_reader {
 
@@ -309,12 +309,7 @@ json parse_json_text(const std::string& text, const std::string& file, bool labe
 }
 
 json load_json_file(const std::string& path, const std::string& what, bool label_top_level) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open " + what);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(path + ": cannot read " + what);
-  return parse_json_text(text.str(), path, label_top_level);
+  return parse_json_text(read_text_file(path, what), path, label_top_level);
 }
 
 }  // namespace pfem::json_reader

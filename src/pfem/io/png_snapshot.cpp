@@ -2,10 +2,11 @@
 // particles, tool outlines and a colour bar.
 #include "pfem/io/png_snapshot.hpp"
 
+#include "pfem/common/text_file.hpp"
+
 #include <cairo.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -511,17 +512,13 @@ void write_field_png(const std::string& path, const std::vector<Vec2>& points,
   }
 
   cairo_surface_flush(surface.get());
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = temporary_path(path);
   const cairo_status_t st = cairo_surface_write_to_png(surface.get(), tmp.c_str());
   if (st != CAIRO_STATUS_SUCCESS) {
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot write PNG '" + path + "': " + cairo_status_to_string(st));
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + reason);
-  }
+  replace_file(tmp, path);
 }
 
 }  // namespace pfem

@@ -3,7 +3,9 @@
 // into the resolved case, unknown keys rejected) and every error names its JSON path.
 #include "pfem/io/regions_config.hpp"
 
+#include "pfem/geometry/polygon.hpp"
 #include "pfem/io/json_reader.hpp"
+#include "pfem/io/output_fields.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -38,27 +40,6 @@ void check_identifier(const std::string& s, const std::string& path) {
                "(it becomes a history.csv column prefix)");
 }
 
-double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-
-// Whether the closed segments p1-p2 and q1-q2 meet (orientation tests with tolerance eps on
-// twice the triangle area, tol on coordinates).
-bool segments_meet(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2, double eps,
-                   double tol) {
-  auto orient = [&](const Vec2& a, const Vec2& b, const Vec2& c) {
-    const double d = cross(b - a, c - a);
-    return d > eps ? 1 : (d < -eps ? -1 : 0);
-  };
-  auto on = [&](const Vec2& a, const Vec2& b, const Vec2& c) {  // c collinear with a-b: within?
-    return c.x() >= std::min(a.x(), b.x()) - tol && c.x() <= std::max(a.x(), b.x()) + tol &&
-           c.y() >= std::min(a.y(), b.y()) - tol && c.y() <= std::max(a.y(), b.y()) + tol;
-  };
-  const int d1 = orient(q1, q2, p1), d2 = orient(q1, q2, p2);
-  const int d3 = orient(p1, p2, q1), d4 = orient(p1, p2, q2);
-  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
-  return (d1 == 0 && on(q1, q2, p1)) || (d2 == 0 && on(q1, q2, p2)) ||
-         (d3 == 0 && on(p1, p2, q1)) || (d4 == 0 && on(p1, p2, q2));
-}
-
 // A simple polygon with >= 3 vertices and non-zero area, returned counter-clockwise.
 std::vector<Vec2> parse_region_polygon(const json& v, const std::string& path) {
   if (!v.is_array()) fail(path, "expected an array of [x, y] points, " + got(v));
@@ -70,23 +51,11 @@ std::vector<Vec2> parse_region_polygon(const json& v, const std::string& path) {
   for (const Vec2& q : p) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
   const double size = (hi - lo).norm();
   const double eps = 1e-12 * size * size, tol = 1e-12 * size;
-  auto edge = [&](size_t i) { return "edge " + std::to_string(i) + "-" + std::to_string((i + 1) % n); };
-  for (size_t i = 0; i < n; ++i) {
-    const Vec2 &a = p[i], &b = p[(i + 1) % n], &c = p[(i + 2) % n];
-    if ((b - a).norm() <= tol)
-      fail(index(path, (i + 1) % n), "repeats the previous point (zero-length edge)");
-    // Adjacent edges folding back onto each other.
-    if (std::fabs(cross(b - a, c - a)) <= eps && (b - a).dot(c - b) < 0)
-      fail(path, "polygon intersects itself: " + edge((i + 1) % n) + " folds back onto " + edge(i));
-    for (size_t j = i + 2; j < n; ++j) {
-      if (i == 0 && j == n - 1) continue;  // adjacent through point 0
-      if (segments_meet(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n], eps, tol))
-        fail(path, "polygon intersects itself: " + edge(i) + " meets " + edge(j) +
-                       " (points are numbered from 0)");
-    }
-  }
-  double area2 = 0;
-  for (size_t i = 0; i < n; ++i) area2 += cross(p[i], p[(i + 1) % n]);
+  const PolygonDefect d = find_polygon_defect(p, eps, tol, true);
+  if (d.kind == PolygonDefect::ZeroEdge)
+    fail(index(path, (d.i + 1) % n), "repeats the previous point (zero-length edge)");
+  if (d) fail(path, defect_message(d, n, "polygon"));
+  const double area2 = twice_signed_area(p);
   if (std::fabs(area2) <= eps) fail(path, "polygon encloses no area");
   if (area2 < 0) std::reverse(p.begin(), p.end());
   return p;
@@ -235,8 +204,9 @@ void parse_groups(Node& root, const SelectionParser& parse_selection, RegionsCon
     grp.json_path = n.path();
     grp.name = n.text("name");
     check_identifier(grp.name, n.at("name"));
-    if (grp.name == "others")
-      fail(n.at("name"), "'others' is reserved (history column others_in_<region>)");
+    if (grp.name == kOthersGroupName)
+      fail(n.at("name"), std::string("'") + kOthersGroupName + "' is reserved (history column " +
+                             others_in_region_column("<region>") + ")");
     for (const GroupConfig& q : out.groups)
       if (q.name == grp.name)
         fail(n.at("name"), "duplicate group name '" + grp.name + "' (also " +
@@ -285,9 +255,11 @@ void parse_groups(Node& root, const SelectionParser& parse_selection, RegionsCon
   }
 }
 
-// The history columns of the metrics must not repeat each other or another column.
+// The history columns of the metrics (as analysis/regions.cpp names them) must not repeat each
+// other or another column.
 void check_columns(const CaseConfig& c, const RegionsConfig& r) {
-  std::set<std::string> taken = {"total_mass", "mesh_mass"};
+  const std::vector<std::string> base = history_column_names();
+  std::set<std::string> taken(base.begin(), base.end());
   for (const ProbeConfig& p : c.output.probes) taken.insert(p.name);
   for (const ToolConfig& t : c.tools) taken.insert(t.name + "_fx"), taken.insert(t.name + "_fy");
   auto add = [&](const std::string& col, const std::string& path) {
@@ -295,15 +267,16 @@ void check_columns(const CaseConfig& c, const RegionsConfig& r) {
       fail(path, "its history column '" + col + "' would repeat another column; rename it");
   };
   for (const RegionConfig& reg : r.regions)
-    for (const char* s : {"_mass", "_mass_fraction", "_fill_ratio", "_mean_density"})
-      add(reg.name + s, reg.json_path + ".name");
+    for (const char* s : kRegionColumnSuffixes) add(reg.name + s, reg.json_path + ".name");
   for (const GroupConfig& g : r.groups)
-    for (int k : g.track) add(g.name + "_in_" + r.regions[size_t(k)].name, g.json_path);
+    for (int k : g.track)
+      add(group_in_region_column(g.name, r.regions[size_t(k)].name), g.json_path);
   std::vector<uint8_t> tracked(r.regions.size(), 0);
   for (const GroupConfig& g : r.groups)
     for (int k : g.track) tracked[size_t(k)] = 1;
   for (size_t k = 0; k < r.regions.size(); ++k)
-    if (tracked[k]) add("others_in_" + r.regions[k].name, r.regions[k].json_path + ".name");
+    if (tracked[k])
+      add(others_in_region_column(r.regions[k].name), r.regions[k].json_path + ".name");
 }
 
 }  // namespace

@@ -2,9 +2,12 @@
 // cases, and the runner that executes them as child processes and gathers one table.
 #include "pfem/io/sweep.hpp"
 
+#include "pfem/common/text_escape.hpp"
+#include "pfem/common/text_file.hpp"
 #include "pfem/common/types.hpp"
 #include "pfem/io/curve_plot.hpp"
 #include "pfem/io/json_reader.hpp"
+#include "pfem/io/output_fields.hpp"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -427,21 +430,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream is(p, std::ios::binary);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary);
-    os << text;
-    if (!os) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, p);
+std::string read_text(const fs::path& p) {  // "" when missing
+  std::string text;
+  try_read_text_file(p.string(), text);
+  return text;
 }
 
 // The last non-empty line of a log (the child's "error: ..." line).
@@ -453,31 +445,13 @@ std::string last_line(const std::string& text) {
   return last;
 }
 
-std::string csv_field(const std::string& s) {
-  // Quoted when it holds a separator, a quote, a line break or surrounding blanks (which the
-  // reader would trim), as read_csv_table expects.
-  const bool padded = !s.empty() && (std::isspace(static_cast<unsigned char>(s.front())) ||
-                                     std::isspace(static_cast<unsigned char>(s.back())));
-  if (s.find_first_of(",\"\n\r") == std::string::npos && !padded && (s.empty() || s[0] != '#'))
-    return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
 std::string md_cell(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '|') out += "\\|";
-    else if (c == '\n' || c == '\r') out += ' ';
-    else out += c;
-  }
   // Numbers with many digits are shortened for reading; the CSV keeps them all.
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
   if (!s.empty() && end && *end == '\0' && std::isfinite(v) && s.size() > 8)
     return fmt::format("{:.6g}", v);
-  return out;
+  return markdown_escape(s, false);
 }
 
 struct Running {
@@ -516,7 +490,7 @@ std::vector<SweepCaseResult> run_sweep(const SweepSpec& spec, const std::vector<
 
   for (const SweepCase& c : cases) {
     fs::create_directories(dir / c.label);
-    write_text(dir / c.label / "case.json", c.case_json.dump(2) + "\n");
+    write_text_atomic((dir / c.label / "case.json").string(), c.case_json.dump(2) + "\n");
   }
   if (opt.progress) {
     fmt::print("sweep {}: {} case(s), {} job(s) at a time x {} thread(s) each ({} core(s)) -> {}\n",
@@ -639,7 +613,7 @@ std::vector<SweepCaseResult> run_sweep(const SweepSpec& spec, const std::vector<
     sj["cases"].push_back(c);
   }
   sj["report"] = opt.report;
-  write_text(dir / "sweep.json", sj.dump(2) + "\n");
+  write_text_atomic((dir / "sweep.json").string(), sj.dump(2) + "\n");
   return results;
 }
 
@@ -648,7 +622,7 @@ void write_sweep_table(const std::string& out_dir, const SweepSpec& spec,
   const fs::path dir(out_dir);
   std::vector<std::string> columns = {"case"};
   for (const auto& v : spec.variables) columns.push_back(v.name);
-  for (const char* c : {"status", "exit_code", "wall_s"}) columns.push_back(c);
+  for (const OutputName& c : kSweepRunColumns) columns.push_back(c.name);
   std::vector<std::map<std::string, std::string>> rows(results.size());
   auto add_column = [&](const std::string& name) {
     if (std::find(columns.begin(), columns.end(), name) == columns.end()) columns.push_back(name);
@@ -705,7 +679,7 @@ void write_sweep_table(const std::string& out_dir, const SweepSpec& spec,
     }
     csv += "\n";
   }
-  write_text(dir / "sweep.csv", csv);
+  write_text_atomic((dir / "sweep.csv").string(), csv);
 
   // sweep.md: the cases, then every other column transposed (one row per quantity).
   auto cell = [&](std::size_t k, const std::string& col) {
@@ -717,8 +691,8 @@ void write_sweep_table(const std::string& out_dir, const SweepSpec& spec,
   md += ". Full table: [sweep.csv](sweep.csv). Each case's run folder is linked.\n\n";
   std::vector<std::string> head = {"case"};
   for (const auto& v : spec.variables) head.push_back(v.name);
-  for (const char* c : {"status", "exit_code", "wall_s", "increments", "cutbacks", "message"})
-    head.push_back(c);
+  for (const OutputName& c : kSweepRunColumns) head.push_back(c.name);
+  head.insert(head.end(), {"increments", "cutbacks", "message"});
   md += "|";
   for (const auto& h : head) md += " " + h + " |";
   md += "\n|";
@@ -741,7 +715,7 @@ void write_sweep_table(const std::string& out_dir, const SweepSpec& spec,
     for (std::size_t k = 0; k < results.size(); ++k) md += " " + cell(k, col) + " |";
     md += "\n";
   }
-  write_text(dir / "sweep.md", md);
+  write_text_atomic((dir / "sweep.md").string(), md);
 }
 
 }  // namespace pfem

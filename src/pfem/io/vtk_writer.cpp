@@ -2,11 +2,12 @@
 // [uint64 byte count][raw little-endian data], encoded as one continuous stream per array.
 #include "pfem/io/vtk_writer.hpp"
 
-#include <cerrno>
+#include "pfem/common/text_escape.hpp"
+#include "pfem/common/text_file.hpp"
+#include "pfem/io/base64.hpp"
+
+#include <cstdint>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
-#include <functional>
 #include <memory>
 #include <stdexcept>
 
@@ -17,81 +18,12 @@ namespace {
 #error "vtk_writer writes raw host-order data and declares LittleEndian; port needed"
 #endif
 
-constexpr char kBase64Alphabet[] =
-    "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-// Streaming base64 encoder: bytes arrive in arbitrary chunks, at most two are carried over
-// between calls, and the text goes to the stream through a fixed-size character buffer.
-class Base64Sink {
- public:
-  explicit Base64Sink(std::ostream& os) : os_(os) {}
-  ~Base64Sink() = default;
-
-  void write(const void* data, std::size_t n) {
-    auto* p = static_cast<const unsigned char*>(data);
-    // Complete a triple left over from the previous call.
-    while (n_pending_ > 0 && n_pending_ < 3 && n > 0) {
-      pending_[n_pending_++] = *p++;
-      --n;
-    }
-    if (n_pending_ == 3) {
-      emit_triple(pending_);
-      n_pending_ = 0;
-    }
-    while (n >= 3) {
-      emit_triple(p);
-      p += 3;
-      n -= 3;
-    }
-    for (; n > 0; --n) pending_[n_pending_++] = *p++;
-  }
-
-  // Pads the final partial triple and hands everything to the stream.
-  void finish() {
-    if (n_pending_ > 0) {
-      unsigned char b[3] = {pending_[0], n_pending_ > 1 ? pending_[1] : (unsigned char)0, 0};
-      const std::uint32_t v = (std::uint32_t(b[0]) << 16) | (std::uint32_t(b[1]) << 8);
-      put(kBase64Alphabet[(v >> 18) & 63]);
-      put(kBase64Alphabet[(v >> 12) & 63]);
-      put(n_pending_ > 1 ? kBase64Alphabet[(v >> 6) & 63] : '=');
-      put('=');
-      n_pending_ = 0;
-    }
-    flush();
-  }
-
- private:
-  static constexpr std::size_t kBufSize = 1 << 16;
-  std::ostream& os_;
-  unsigned char pending_[3] = {0, 0, 0};
-  int n_pending_ = 0;
-  char buf_[kBufSize];
-  std::size_t used_ = 0;
-
-  void emit_triple(const unsigned char* b) {
-    if (used_ + 4 > kBufSize) flush();
-    const std::uint32_t v = (std::uint32_t(b[0]) << 16) | (std::uint32_t(b[1]) << 8) | b[2];
-    buf_[used_++] = kBase64Alphabet[(v >> 18) & 63];
-    buf_[used_++] = kBase64Alphabet[(v >> 12) & 63];
-    buf_[used_++] = kBase64Alphabet[(v >> 6) & 63];
-    buf_[used_++] = kBase64Alphabet[v & 63];
-  }
-  void put(char c) {
-    if (used_ + 1 > kBufSize) flush();
-    buf_[used_++] = c;
-  }
-  void flush() {
-    os_.write(buf_, static_cast<std::streamsize>(used_));
-    used_ = 0;
-  }
-};
-
 // Collects values of one type in a small block and forwards full blocks to the encoder,
 // so arrays that need reshaping (padding, offsets) never exist as a whole in memory.
 template <typename T>
 class StagedArray {
  public:
-  explicit StagedArray(Base64Sink& sink) : sink_(sink) {}
+  explicit StagedArray(Base64Encoder& sink) : sink_(sink) {}
   void push(T v) {
     block_[n_++] = v;
     if (n_ == kBlock) flush();
@@ -103,62 +35,10 @@ class StagedArray {
 
  private:
   static constexpr std::size_t kBlock = 4096;
-  Base64Sink& sink_;
+  Base64Encoder& sink_;
   T block_[kBlock];
   std::size_t n_ = 0;
 };
-
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-// Writes a whole file to path + ".tmp" and renames it over path, so readers (ParaView polling a
-// running simulation) never see a truncated file.
-void write_atomically(const std::string& path, const std::function<void(std::ostream&)>& body) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream os;
-    // A large stream buffer: the file is written in big sequential chunks.
-    std::unique_ptr<char[]> iobuf(new char[1 << 20]);
-    os.rdbuf()->pubsetbuf(iobuf.get(), 1 << 20);
-    os.open(tmp, std::ios::binary | std::ios::trunc);
-    if (!os) {
-      throw std::runtime_error("cannot open '" + tmp + "' for writing (output file '" + path +
-                               "'): " + std::strerror(errno));
-    }
-    try {
-      body(os);
-    } catch (...) {
-      os.close();
-      std::remove(tmp.c_str());
-      throw;
-    }
-    os.flush();
-    const bool ok = static_cast<bool>(os);
-    os.close();
-    if (!ok || os.fail()) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("write error on '" + tmp + "' (output file '" + path + "')");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + reason);
-  }
-}
 
 void check_field(const FieldData& f, std::size_t n_items, const char* where) {
   if (f.n_components < 1) {
@@ -191,7 +71,7 @@ void end_array(std::ostream& os, const char* indent) {
 void write_field(std::ostream& os, const char* indent, const FieldData& f, std::size_t n_items) {
   const int nc_out = f.n_components == 2 ? 3 : f.n_components;
   begin_array(os, indent, "Float64", f.name, nc_out);
-  Base64Sink sink(os);
+  Base64Encoder sink(os);
   const std::uint64_t nbytes = n_items * static_cast<std::uint64_t>(nc_out) * sizeof(double);
   sink.write(&nbytes, sizeof nbytes);
   if (f.n_components == 2) {
@@ -238,7 +118,7 @@ void write_vtu(const std::string& path, const VtuSnapshot& snap) {
     }
   }
 
-  write_atomically(path, [&](std::ostream& os) {
+  write_file_atomic(path, [&](std::ostream& os) {
     os << "<?xml version=\"1.0\"?>\n"
           "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
           "header_type=\"UInt64\">\n"
@@ -247,7 +127,7 @@ void write_vtu(const std::string& path, const VtuSnapshot& snap) {
     {
       os << "      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" "
             "format=\"binary\">\n        ";
-      Base64Sink sink(os);
+      Base64Encoder sink(os);
       const std::uint64_t nbytes = sizeof(double);
       sink.write(&nbytes, sizeof nbytes);
       sink.write(&snap.time, sizeof(double));
@@ -269,7 +149,7 @@ void write_vtu(const std::string& path, const VtuSnapshot& snap) {
     os << "      <Points>\n";
     {
       begin_array(os, ind, "Float64", "Points", 3);
-      Base64Sink sink(os);
+      Base64Encoder sink(os);
       const std::uint64_t nbytes = n_points * 3 * sizeof(double);
       sink.write(&nbytes, sizeof nbytes);
       auto staged = std::make_unique<StagedArray<double>>(sink);
@@ -287,7 +167,7 @@ void write_vtu(const std::string& path, const VtuSnapshot& snap) {
     os << "      <Cells>\n";
     {
       begin_array(os, ind, "Int64", "connectivity", 1);
-      Base64Sink sink(os);
+      Base64Encoder sink(os);
       const std::uint64_t nbytes = (3 * n_tri + snap.vertex_cells.size()) * sizeof(std::int64_t);
       sink.write(&nbytes, sizeof nbytes);
       auto staged = std::make_unique<StagedArray<std::int64_t>>(sink);
@@ -300,7 +180,7 @@ void write_vtu(const std::string& path, const VtuSnapshot& snap) {
     }
     {
       begin_array(os, ind, "Int64", "offsets", 1);
-      Base64Sink sink(os);
+      Base64Encoder sink(os);
       const std::uint64_t nbytes = n_cells * sizeof(std::int64_t);
       sink.write(&nbytes, sizeof nbytes);
       auto staged = std::make_unique<StagedArray<std::int64_t>>(sink);
@@ -313,7 +193,7 @@ void write_vtu(const std::string& path, const VtuSnapshot& snap) {
     }
     {
       begin_array(os, ind, "UInt8", "types", 1);
-      Base64Sink sink(os);
+      Base64Encoder sink(os);
       const std::uint64_t nbytes = n_cells;
       sink.write(&nbytes, sizeof nbytes);
       auto staged = std::make_unique<StagedArray<std::uint8_t>>(sink);
@@ -338,7 +218,7 @@ void PvdCollection::add(double time, const std::string& vtu_relative_path) {
 }
 
 void PvdCollection::write() const {
-  write_atomically(path_, [&](std::ostream& os) {
+  write_file_atomic(path_, [&](std::ostream& os) {
     os << "<?xml version=\"1.0\"?>\n"
           "<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
           "  <Collection>\n";

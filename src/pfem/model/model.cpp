@@ -1,5 +1,6 @@
 #include "pfem/model/model.hpp"
 
+#include "pfem/geometry/polygon.hpp"
 #include "pfem/model/particle_generation.hpp"
 
 #include <fmt/format.h>
@@ -25,17 +26,6 @@ void Particles::resize(std::size_t n) {
   is_free.resize(n, 0);
   normal.resize(n, Vec2::Zero());
 }
-
-namespace {
-
-double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
-  const Vec2 ab = b - a;
-  const double L2 = ab.squaredNorm();
-  const double t = L2 > 0 ? std::clamp((p - a).dot(ab) / L2, 0.0, 1.0) : 0.0;
-  return (p - (a + t * ab)).norm();
-}
-
-}  // namespace
 
 std::vector<int32_t> select_particles(const Model& model, const Selection& sel,
                                       const std::vector<std::string>& body_names) {
@@ -70,7 +60,7 @@ std::vector<int32_t> select_particles(const Model& model, const Selection& sel,
       }
       if (sel.segment) {
         const auto& s = *sel.segment;
-        if (distance_to_segment(p, Vec2(s[0], s[1]), Vec2(s[2], s[3])) > tol) continue;
+        if (point_segment_distance(p, Vec2(s[0], s[1]), Vec2(s[2], s[3])) > tol) continue;
       }
       if (sel.circle) {
         const auto& c = *sel.circle;

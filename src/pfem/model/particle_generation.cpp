@@ -1,6 +1,8 @@
 // Particle generation inside a polygon with holes, and the gmsh ASCII node reader.
 #include "pfem/model/particle_generation.hpp"
 
+#include "pfem/geometry/polygon.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -19,16 +21,6 @@ namespace {
 // ------------------------------------------------------------------------------------------------
 // Small geometric helpers
 // ------------------------------------------------------------------------------------------------
-
-double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-
-double point_segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
-  const Vec2 ab = b - a;
-  const double len2 = ab.squaredNorm();
-  double t = len2 > 0 ? (p - a).dot(ab) / len2 : 0.0;
-  t = std::clamp(t, 0.0, 1.0);
-  return (p - (a + t * ab)).norm();
-}
 
 enum class Where { Outside, OnBoundary, Inside };
 
@@ -58,19 +50,9 @@ Where classify(const Vec2& p, const EdgeRange& edges, double tol) {
     const Edge& e = *ep;
     if (p.y() < e.ylo - tol || p.y() > e.yhi + tol) continue;
     if (point_segment_distance(p, e.a, e.b) <= tol) return Where::OnBoundary;
-    if ((e.a.y() > p.y()) != (e.b.y() > p.y())) {
-      const double x = e.a.x() + (p.y() - e.a.y()) * (e.b.x() - e.a.x()) / (e.b.y() - e.a.y());
-      if (x > p.x()) inside = !inside;
-    }
+    if (ray_crosses(p, e.a, e.b)) inside = !inside;
   }
   return inside ? Where::Inside : Where::Outside;
-}
-
-std::vector<const Edge*> all_edges(const std::vector<Edge>& e) {
-  std::vector<const Edge*> r;
-  r.reserve(e.size());
-  for (const Edge& x : e) r.push_back(&x);
-  return r;
 }
 
 // Outline plus holes; `inside` = in the outline (boundary included) and not strictly in a hole.
@@ -149,25 +131,6 @@ std::vector<Vec2> clean_loop(const std::vector<Vec2>& in, double tol, std::vecto
     orig.pop_back();
   }
   return out;
-}
-
-// Orientation of c relative to a->b with a tolerance scaled by the polygon size.
-int orient(const Vec2& a, const Vec2& b, const Vec2& c, double eps) {
-  const double o = cross(b - a, c - a);
-  return o > eps ? 1 : (o < -eps ? -1 : 0);
-}
-
-bool on_segment(const Vec2& p, const Vec2& a, const Vec2& b, double tol) {
-  return point_segment_distance(p, a, b) <= tol;
-}
-
-bool segments_touch(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, double eps,
-                    double tol) {
-  const int o1 = orient(a, b, c, eps), o2 = orient(a, b, d, eps);
-  const int o3 = orient(c, d, a, eps), o4 = orient(c, d, b, eps);
-  if (o1 * o2 < 0 && o3 * o4 < 0) return true;
-  return on_segment(c, a, b, tol) || on_segment(d, a, b, tol) || on_segment(a, c, d, tol) ||
-         on_segment(b, c, d, tol);
 }
 
 // Returns the first pair (i, j) of intersecting edges (cleaned indices), or (-1, -1).
@@ -525,27 +488,6 @@ class MshReader {
 // ------------------------------------------------------------------------------------------------
 // Public functions
 // ------------------------------------------------------------------------------------------------
-
-double polygon_signed_area(const std::vector<Vec2>& poly) {
-  const size_t n = poly.size();
-  if (n < 3) return 0.0;
-  // Shoelace formula relative to the first vertex, which keeps round-off small far from 0.
-  double a = 0;
-  for (size_t i = 1; i + 1 < n; ++i) a += cross(poly[i] - poly[0], poly[i + 1] - poly[0]);
-  return 0.5 * a;
-}
-
-// Points on the boundary (within 1e-12 of the polygon size) count as inside.
-bool point_in_polygon(const Vec2& p, const std::vector<Vec2>& poly) {
-  if (poly.size() < 3) return false;
-  Vec2 lo = poly[0], hi = poly[0];
-  for (const Vec2& v : poly) {
-    lo = lo.cwiseMin(v);
-    hi = hi.cwiseMax(v);
-  }
-  const auto e = edges_of(poly);
-  return classify(p, all_edges(e), 1e-12 * (hi - lo).norm()) != Where::Outside;
-}
 
 std::vector<Vec2> read_gmsh_nodes(const std::string& path, const std::string& json_path) {
   return MshReader(path, json_path).read();

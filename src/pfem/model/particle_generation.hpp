@@ -31,8 +31,4 @@ std::vector<Vec2> generate_particles(const GeometryConfig& g, const std::string&
 // 2D element are skipped. Throws InputError on an unreadable or malformed file.
 std::vector<Vec2> read_gmsh_nodes(const std::string& path, const std::string& json_path);
 
-// Signed area (counter-clockwise positive) and point-in-polygon test used by the generator.
-double polygon_signed_area(const std::vector<Vec2>& poly);
-bool point_in_polygon(const Vec2& p, const std::vector<Vec2>& poly);
-
 }  // namespace pfem
