@@ -3,6 +3,7 @@
 #include "pfem/common/assert.hpp"
 #include "pfem/geometry/alpha_shape_mesh.hpp"
 #include "pfem/geometry/constrained_delaunay.hpp"
+#include "pfem/geometry/polygon.hpp"
 #include "pfem/geometry/segment_grid.hpp"
 
 #include <algorithm>
@@ -276,14 +277,10 @@ Probe InterfaceBuilder::probe(const Vec2& x, int32_t ent, double r) {
   grid_->near(x, r, [&](int32_t k) {
     if (edge_entity_[k] != ent) return;
     const Vec2 a = X_[all_edges_[k][0]], b = X_[all_edges_[k][1]];
-    const Vec2 d = b - a;
-    const double L2 = d.squaredNorm();
-    if (!(L2 > 0)) return;
-    const double s = (x - a).dot(d) / L2;
-    const Vec2 c = a + std::clamp(s, 0.0, 1.0) * d;
-    const double dist = (x - c).norm();
-    if (dist > pr.distance || (dist == pr.distance && pr.edge >= 0)) return;
-    pr.edge = k, pr.distance = dist, pr.s = s, pr.at = c;
+    if (!((b - a).squaredNorm() > 0)) return;
+    const SegmentProjection q = project_on_segment(x, a, b);
+    if (q.distance > pr.distance || (q.distance == pr.distance && pr.edge >= 0)) return;
+    pr.edge = k, pr.distance = q.distance, pr.s = q.t, pr.at = q.at;
   });
   if (pr.edge < 0) return pr;
   const auto& e = all_edges_[pr.edge];

@@ -1,5 +1,6 @@
 #include "pfem/model/body_remesher.hpp"
 
+#include "pfem/geometry/polygon.hpp"
 #include "pfem/geometry/wall_overlap.hpp"
 
 #include <algorithm>
@@ -186,12 +187,8 @@ bool BodyRemesher::would_weld_self_contact(const Model& model, const Body& body,
     return false;
   };
   auto inside_old_mesh = [&](const Vec2& c) {
-    auto cross = [](const Vec2& u, const Vec2& v) { return u.x() * v.y() - u.y() * v.x(); };
-    for (const Triangle& t : body.triangles) {
-      const Vec2 &a = P.x[t[0]], &b = P.x[t[1]], &d = P.x[t[2]];
-      const double s0 = cross(b - a, c - a), s1 = cross(d - b, c - b), s2 = cross(a - d, c - d);
-      if ((s0 >= 0 && s1 >= 0 && s2 >= 0) || (s0 <= 0 && s1 <= 0 && s2 <= 0)) return true;
-    }
+    for (const Triangle& t : body.triangles)
+      if (point_in_triangle(c, P.x[t[0]], P.x[t[1]], P.x[t[2]])) return true;
     return false;
   };
   auto sorted = [](Triangle t) {
