@@ -274,13 +274,23 @@ TEST(MaterialPoint, ParseErrorsNameTheJsonPath) {
   m = with([](json& j) { j["legs"] = json::array(); });
   EXPECT_TRUE(has(m, "legs: needs at least one leg")) << m;
 
-  // Non-elastic types hand their extra keys to the model (validated by make_material).
+  // A model's parameters are validated with the case (material/material_registry.hpp): a
+  // partial powder block names its first missing parameter; a complete one keeps every value
+  // and fills the declared defaults.
+  m = with([](json& j) {
+    j["material"]["type"] = "powder_cap";
+    j["material"]["b1"] = 0.3;
+  });
+  EXPECT_TRUE(has(m, "material.reference_density: required value is missing")) << m;
   json powder = good;
-  powder["material"]["type"] = "powder_cap";
-  powder["material"]["b1"] = 0.3;
+  powder["material"].update({{"type", "powder_cap"}, {"reference_density", 7.85}, {"b1", 0.3},
+                             {"b2", 1e-5}, {"s1_coefficient", 0.0075}, {"s1_exponent", 5.2},
+                             {"s2", 1.0}});
   const MaterialPointCase c = parse_material_point_case(powder);
   EXPECT_EQ(c.material.type, "powder_cap");
   EXPECT_EQ(c.material.parameters.number("b1"), 0.3);
+  EXPECT_EQ(c.material.parameters.number("gamma"), 0.9);
+  EXPECT_EQ(c.material.parameters.text("integration"), "implicit");
   EXPECT_EQ(c.material.json_path, "material");
 }
 

@@ -271,7 +271,7 @@ void expect_input_error(const json& j, const std::string& fragment) {
 TEST(PowderCap, ParameterValidation) {
   json j = cuadro_47();
   j["bogus"] = 1;
-  expect_input_error(j, "material.bogus");
+  expect_input_error(j, "material: unknown key 'bogus'");
   j = cuadro_47();
   j.erase("b1");
   expect_input_error(j, "material.b1");

@@ -105,8 +105,7 @@ TEST(PowderFlowParameters, ErrorsNameTheJsonPathAndTheRange) {
     auto x = spec_extra();
     x["b3"] = 1;
     const std::string msg = error_of(x);
-    EXPECT_NE(msg.find("materials.powder.b3"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("unknown"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("materials.powder: unknown key 'b3'"), std::string::npos) << msg;
   }
   for (const auto& [key, bad, range] :
        {std::tuple<std::string, double, std::string>{"gamma", 0.0, "(0, 1]"},
