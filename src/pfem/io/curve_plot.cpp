@@ -336,9 +336,35 @@ struct Box {
   double x0, y0, x1, y1;  // normalised viewport coordinates
 };
 
-void draw(const std::string& path, const PlotSpec& spec) {
-  // Axis limits from the data and the requested range.
+// Page geometry shared by the drawing steps: axes, text size and margins.
+struct Frame {
   Axis ax, ay;
+  double text_scale = 1;
+  PLFLT ch = 0;                  // character height, mm
+  double page_w = 0, page_h = 0;  // page, mm
+  std::string xlabel, ylabel;
+  bool has_title = false;
+  // Label displacements and margins, in character heights (title_disp in title heights).
+  double ytick_disp = 0, ylabel_disp = 0, xlabel_disp = 0, title_disp = 0;
+  double m_left = 0, m_right = 0, m_top = 0, m_bottom = 0;
+  double vp_w = 0, vp_h = 0;  // viewport, mm
+  double line_width = 0;
+};
+
+// Legend contents, size and where it goes.
+struct Legend {
+  std::vector<std::size_t> listed;
+  double sample_mm = 0;  // length of the line sample in the legend
+  double text_spacing = 1.9;
+  double entry_w_mm = 0, entry_h_mm = 0;
+  bool inside = true;
+  PLINT position = PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE;
+  int columns = 1;
+  double inset_x = 0, inset_y = 0;  // legend to frame gap, viewport fractions
+};
+
+// Axis limits from the data and the requested range.
+void choose_axes(const PlotSpec& spec, Axis& ax, Axis& ay) {
   ax.log = spec.logx;
   ay.log = spec.logy;
   double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
@@ -350,189 +376,227 @@ void draw(const std::string& path, const PlotSpec& spec) {
   const std::array<double, 4> r = spec.range.value_or(std::array<double, 4>{nan, nan, nan, nan});
   choose_limits(ax, xmin, xmax, r[0], r[1]);
   choose_limits(ay, ymin, ymax, r[2], r[3]);
+}
 
-  Stream stream;
+// Starts the pngcairo page on the current stream, with the fixed colours and the curve
+// palette in cmap0.
+void open_page(const std::string& path, const PlotSpec& spec) {
   plsdev("pngcairo");
   plsfnam(path.c_str());
   plspage(0, 0, spec.width, spec.height, 0, 0);
-  {
-    const int n = kFirstCurveColour + 10;
-    std::vector<PLINT> red(n), green(n), blue(n);
-    const int fixed[kFirstCurveColour][3] = {{255, 255, 255}, {0, 0, 0}, {222, 222, 222}, {150, 150, 150}};
-    for (int i = 0; i < n; ++i) {
-      const int* rgb = i < kFirstCurveColour ? fixed[i] : kPalette[i - kFirstCurveColour];
-      red[i] = rgb[0], green[i] = rgb[1], blue[i] = rgb[2];
-    }
-    plscmap0n(n);
-    plscmap0(red.data(), green.data(), blue.data(), n);
+  const int n = kFirstCurveColour + 10;
+  std::vector<PLINT> red(n), green(n), blue(n);
+  const int fixed[kFirstCurveColour][3] = {{255, 255, 255}, {0, 0, 0}, {222, 222, 222}, {150, 150, 150}};
+  for (int i = 0; i < n; ++i) {
+    const int* rgb = i < kFirstCurveColour ? fixed[i] : kPalette[i - kFirstCurveColour];
+    red[i] = rgb[0], green[i] = rgb[1], blue[i] = rgb[2];
   }
+  plscmap0n(n);
+  plscmap0(red.data(), green.data(), blue.data(), n);
   plinit();
   pladv(0);
+}
 
-  // Characters grow (and shrink, more slowly) with the picture; 1 suits 900 x 650.
-  const double text_scale =
-      std::clamp(std::sqrt(std::min(spec.width / 900.0, spec.height / 650.0)), 0.6, 3.0);
-  plschr(0, 1.05 * text_scale);
-  PLFLT def_ch = 0, ch = 0;  // character height, mm
-  plgchr(&def_ch, &ch);
-  PLFLT pxmin = 0, pxmax = 0, pymin = 0, pymax = 0;  // page, mm
+// Text size and page size. Characters grow (and shrink, more slowly) with the picture;
+// 1 suits 900 x 650.
+void measure_page(const PlotSpec& spec, Frame& f) {
+  f.text_scale = std::clamp(std::sqrt(std::min(spec.width / 900.0, spec.height / 650.0)), 0.6, 3.0);
+  plschr(0, 1.05 * f.text_scale);
+  PLFLT def_ch = 0;
+  plgchr(&def_ch, &f.ch);
+  PLFLT pxmin = 0, pxmax = 0, pymin = 0, pymax = 0;
   plgspa(&pxmin, &pxmax, &pymin, &pymax);
-  const double page_w = pxmax - pxmin, page_h = pymax - pymin;
+  f.page_w = pxmax - pxmin, f.page_h = pymax - pymin;
+  f.line_width = 2.2 * f.text_scale;
+}
 
-  // Tick density: a labelled tick per ~9 character heights across, per ~5 up the axis.
+// Tick density: a labelled tick per ~9 character heights across, per ~5 up the axis.
+void make_axis_ticks(Frame& f) {
+  const PLFLT ch = f.ch;
   auto x_target = [&](double vp_w_mm) { return std::max(3, static_cast<int>(vp_w_mm / (9 * ch))); };
   auto y_target = [&](double vp_h_mm) { return std::max(3, static_cast<int>(vp_h_mm / (5 * ch))); };
-  make_ticks(ax, x_target(0.8 * page_w));
-  make_ticks(ay, y_target(0.75 * page_h));
-  // Axis labels, with the common power of ten of the tick labels if there is one.
+  make_ticks(f.ax, x_target(0.8 * f.page_w));
+  make_ticks(f.ay, y_target(0.75 * f.page_h));
+}
+
+// Axis labels, with the common power of ten of the tick labels if there is one, and the
+// margins (character heights) that leave room for them and the tick labels.
+void layout_margins(const PlotSpec& spec, Frame& f) {
   auto axis_label = [](const std::string& label, const Axis& a) {
     if (a.multiplier.empty()) return label;
     return label.empty() ? a.multiplier : label + " (" + a.multiplier + ")";
   };
-  const std::string xlabel = axis_label(spec.xlabel, ax), ylabel = axis_label(spec.ylabel, ay);
+  f.xlabel = axis_label(spec.xlabel, f.ax), f.ylabel = axis_label(spec.ylabel, f.ay);
 
   double max_ylabel = 0;  // widest y tick label, in character heights
-  for (const Tick& t : ay.ticks) max_ylabel = std::max(max_ylabel, text_width_chars(t.label));
+  for (const Tick& t : f.ay.ticks) max_ylabel = std::max(max_ylabel, text_width_chars(t.label));
   double last_xlabel = 0;
-  for (const Tick& t : ax.ticks)
+  for (const Tick& t : f.ax.ticks)
     if (!t.label.empty()) last_xlabel = text_width_chars(t.label);
 
-  // Margins in character heights.
-  const bool has_title = !spec.title.empty();
-  const double ytick_disp = 0.8, ylabel_disp = ytick_disp + max_ylabel + 1.6 + descent_chars(ylabel);
-  const double m_left = ylabel.empty() ? ytick_disp + max_ylabel + 1.0 : ylabel_disp + 1.4;
-  const double m_right = std::max(2.0, 0.5 * last_xlabel + 1.0);
-  const double title_disp = 1.3 + 0.6 * descent_chars(spec.title);  // in title heights
-  const double m_top = has_title ? 1.25 * title_disp + 2.0 : 1.6;
-  const double xlabel_disp = 3.6;
-  const double m_bottom = xlabel.empty() ? 3.3 : xlabel_disp + 1.2 + descent_chars(xlabel);
+  f.has_title = !spec.title.empty();
+  f.ytick_disp = 0.8, f.ylabel_disp = f.ytick_disp + max_ylabel + 1.6 + descent_chars(f.ylabel);
+  f.m_left = f.ylabel.empty() ? f.ytick_disp + max_ylabel + 1.0 : f.ylabel_disp + 1.4;
+  f.m_right = std::max(2.0, 0.5 * last_xlabel + 1.0);
+  f.title_disp = 1.3 + 0.6 * descent_chars(spec.title);
+  f.m_top = f.has_title ? 1.25 * f.title_disp + 2.0 : 1.6;
+  f.xlabel_disp = 3.6;
+  f.m_bottom = f.xlabel.empty() ? 3.3 : f.xlabel_disp + 1.2 + descent_chars(f.xlabel);
+}
 
-  // Legend entries and size (mm).
-  const std::vector<std::size_t> listed = legend_entries(spec);
-  const double sample_mm = 16 * text_scale;  // length of the line sample in the legend
-  const double text_spacing = 1.9;
+// Legend entries and the size (mm) of one entry.
+Legend measure_legend(const PlotSpec& spec, const Frame& f) {
+  Legend lg;
+  lg.listed = legend_entries(spec);
+  lg.sample_mm = 16 * f.text_scale;
   double max_text = 0;
-  for (std::size_t i : listed) max_text = std::max(max_text, text_width_chars(spec.curves[i].label));
-  const double entry_w_mm = sample_mm + (1.2 + max_text + 1.2) * ch;
-  const double entry_h_mm = text_spacing * ch;
+  for (std::size_t i : lg.listed) max_text = std::max(max_text, text_width_chars(spec.curves[i].label));
+  lg.entry_w_mm = lg.sample_mm + (1.2 + max_text + 1.2) * f.ch;
+  lg.entry_h_mm = lg.text_spacing * f.ch;
+  return lg;
+}
 
-  auto set_viewport = [&](double bottom_extra_mm) {
-    plvpor(m_left * ch / page_w, 1 - m_right * ch / page_w,
-           (m_bottom * ch + bottom_extra_mm) / page_h, 1 - m_top * ch / page_h);
-    plwind(ax.lo, ax.hi, ay.lo, ay.hi);
-  };
-  auto viewport_mm = [&](double& w, double& h) {
-    PLFLT x0, x1, y0, y1;
-    plgvpd(&x0, &x1, &y0, &y1);
-    w = (x1 - x0) * page_w;
-    h = (y1 - y0) * page_h;
-  };
+// Viewport inside the margins, with extra room at the bottom for a legend placed below.
+void set_viewport(const Frame& f, double bottom_extra_mm) {
+  plvpor(f.m_left * f.ch / f.page_w, 1 - f.m_right * f.ch / f.page_w,
+         (f.m_bottom * f.ch + bottom_extra_mm) / f.page_h, 1 - f.m_top * f.ch / f.page_h);
+  plwind(f.ax.lo, f.ax.hi, f.ay.lo, f.ay.hi);
+}
 
-  set_viewport(0);
-  double vp_w = 0, vp_h = 0;
-  viewport_mm(vp_w, vp_h);
+// Reads back the size of the current viewport in mm.
+void read_viewport_mm(Frame& f) {
+  PLFLT x0, x1, y0, y1;
+  plgvpd(&x0, &x1, &y0, &y1);
+  f.vp_w = (x1 - x0) * f.page_w;
+  f.vp_h = (y1 - y0) * f.page_h;
+}
 
-  // Pick the legend position: the inside spot covering the fewest samples of the curves.
-  struct Spot {
-    PLINT position;
-    Box box;
-  };
-  bool legend_inside = true;
-  PLINT legend_position = PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE;
-  int legend_columns = 1;
-  const double inset_x = 0.7 * ch / vp_w, inset_y = 0.7 * ch / vp_h;  // legend to frame gap
-  if (!listed.empty()) {
-    const double lw = (entry_w_mm + 0.6 * ch) / vp_w, lh = (listed.size() * entry_h_mm + 0.6 * ch) / vp_h;
-    const double cx = 0.5 - 0.5 * lw, ix = inset_x, iy = inset_y;
-    std::vector<Spot> spots = {
-        {PL_POSITION_TOP | PL_POSITION_RIGHT, {1 - ix - lw, 1 - iy - lh, 1 - ix, 1 - iy}},
-        {PL_POSITION_TOP | PL_POSITION_LEFT, {ix, 1 - iy - lh, ix + lw, 1 - iy}},
-        {PL_POSITION_BOTTOM | PL_POSITION_RIGHT, {1 - ix - lw, iy, 1 - ix, iy + lh}},
-        {PL_POSITION_BOTTOM | PL_POSITION_LEFT, {ix, iy, ix + lw, iy + lh}},
-        {PL_POSITION_TOP, {cx, 1 - iy - lh, cx + lw, 1 - iy}},
-        {PL_POSITION_BOTTOM, {cx, iy, cx + lw, iy + lh}},
-    };
-    // Samples of every curve (vertices, and points along the drawn segments) in [0,1]^2.
-    std::vector<std::array<double, 2>> samples;
-    for (const Curve& c : spec.curves) {
-      auto nx = [&](double v) { return (ax.to_plot(v) - ax.lo) / (ax.hi - ax.lo); };
-      auto ny = [&](double v) { return (ay.to_plot(v) - ay.lo) / (ay.hi - ay.lo); };
-      const bool line = c.style != "points";
-      for (std::size_t k = 0; k < c.x.size(); ++k) {
-        const double x1 = nx(c.x[k]), y1 = ny(c.y[k]);
-        samples.push_back({x1, y1});
-        if (line && k > 0) {
-          const double x0 = nx(c.x[k - 1]), y0 = ny(c.y[k - 1]);
-          const int n = std::clamp(static_cast<int>(std::hypot(x1 - x0, y1 - y0) / 0.005), 1, 400);
-          for (int s = 1; s < n; ++s) samples.push_back({x0 + (x1 - x0) * s / n, y0 + (y1 - y0) * s / n});
-        }
+// Samples of every curve (vertices, and points along the drawn segments) in [0,1]^2.
+std::vector<std::array<double, 2>> curve_samples(const PlotSpec& spec, const Axis& ax, const Axis& ay) {
+  std::vector<std::array<double, 2>> samples;
+  for (const Curve& c : spec.curves) {
+    auto nx = [&](double v) { return (ax.to_plot(v) - ax.lo) / (ax.hi - ax.lo); };
+    auto ny = [&](double v) { return (ay.to_plot(v) - ay.lo) / (ay.hi - ay.lo); };
+    const bool line = c.style != "points";
+    for (std::size_t k = 0; k < c.x.size(); ++k) {
+      const double x1 = nx(c.x[k]), y1 = ny(c.y[k]);
+      samples.push_back({x1, y1});
+      if (line && k > 0) {
+        const double x0 = nx(c.x[k - 1]), y0 = ny(c.y[k - 1]);
+        const int n = std::clamp(static_cast<int>(std::hypot(x1 - x0, y1 - y0) / 0.005), 1, 400);
+        for (int s = 1; s < n; ++s) samples.push_back({x0 + (x1 - x0) * s / n, y0 + (y1 - y0) * s / n});
       }
     }
-    const double pad = 0.012;
-    std::size_t best = 0, best_count = std::numeric_limits<std::size_t>::max();
-    for (std::size_t s = 0; s < spots.size(); ++s) {
-      const Box& b = spots[s].box;
-      if (b.x0 < 0 || b.y0 < 0) continue;  // legend larger than the plot
-      std::size_t count = 0;
-      for (const auto& p : samples)
-        if (p[0] >= b.x0 - pad && p[0] <= b.x1 + pad && p[1] >= b.y0 - pad && p[1] <= b.y1 + pad) ++count;
-      if (count < best_count) best = s, best_count = count;
-    }
-    const int columns = std::clamp(static_cast<int>(vp_w / (entry_w_mm + ch)), 1, static_cast<int>(listed.size()));
-    const int rows = static_cast<int>((listed.size() + columns - 1) / columns);
-    const double below_mm = rows * entry_h_mm + 1.5 * ch;
-    if (best_count == 0 || below_mm > 0.45 * page_h) {
-      // A free spot inside, or (last resort, very many entries) the least crowded one.
-      legend_position = spots[best].position | PL_POSITION_INSIDE;
-    } else {
-      // Every spot is crowded: put the legend below the plot, in as many columns as fit.
-      legend_inside = false;
-      legend_columns = columns;
-      set_viewport(below_mm);
-      viewport_mm(vp_w, vp_h);
-    }
   }
+  return samples;
+}
 
-  // Grid (major ticks), behind everything.
+struct Spot {
+  PLINT position;
+  Box box;
+};
+
+// Index of the spot whose box covers the fewest samples (first one on ties); spots where
+// the legend does not fit are skipped.
+std::size_t least_covered_spot(const std::vector<Spot>& spots,
+                               const std::vector<std::array<double, 2>>& samples,
+                               std::size_t& best_count) {
+  const double pad = 0.012;
+  std::size_t best = 0;
+  best_count = std::numeric_limits<std::size_t>::max();
+  for (std::size_t s = 0; s < spots.size(); ++s) {
+    const Box& b = spots[s].box;
+    if (b.x0 < 0 || b.y0 < 0) continue;  // legend larger than the plot
+    std::size_t count = 0;
+    for (const auto& p : samples)
+      if (p[0] >= b.x0 - pad && p[0] <= b.x1 + pad && p[1] >= b.y0 - pad && p[1] <= b.y1 + pad) ++count;
+    if (count < best_count) best = s, best_count = count;
+  }
+  return best;
+}
+
+// Sets the viewport and picks the legend position: the inside spot covering the fewest
+// samples of the curves, or below the plot when every spot is crowded.
+void place_legend(const PlotSpec& spec, Frame& f, Legend& lg) {
+  set_viewport(f, 0);
+  read_viewport_mm(f);
+  const PLFLT ch = f.ch;
+  lg.inset_x = 0.7 * ch / f.vp_w, lg.inset_y = 0.7 * ch / f.vp_h;
+  if (lg.listed.empty()) return;
+  const std::size_t n_listed = lg.listed.size();
+  const double lw = (lg.entry_w_mm + 0.6 * ch) / f.vp_w, lh = (n_listed * lg.entry_h_mm + 0.6 * ch) / f.vp_h;
+  const double cx = 0.5 - 0.5 * lw, ix = lg.inset_x, iy = lg.inset_y;
+  const std::vector<Spot> spots = {
+      {PL_POSITION_TOP | PL_POSITION_RIGHT, {1 - ix - lw, 1 - iy - lh, 1 - ix, 1 - iy}},
+      {PL_POSITION_TOP | PL_POSITION_LEFT, {ix, 1 - iy - lh, ix + lw, 1 - iy}},
+      {PL_POSITION_BOTTOM | PL_POSITION_RIGHT, {1 - ix - lw, iy, 1 - ix, iy + lh}},
+      {PL_POSITION_BOTTOM | PL_POSITION_LEFT, {ix, iy, ix + lw, iy + lh}},
+      {PL_POSITION_TOP, {cx, 1 - iy - lh, cx + lw, 1 - iy}},
+      {PL_POSITION_BOTTOM, {cx, iy, cx + lw, iy + lh}},
+  };
+  std::size_t best_count = 0;
+  const std::size_t best = least_covered_spot(spots, curve_samples(spec, f.ax, f.ay), best_count);
+  const int columns = std::clamp(static_cast<int>(f.vp_w / (lg.entry_w_mm + ch)), 1, static_cast<int>(n_listed));
+  const int rows = static_cast<int>((n_listed + columns - 1) / columns);
+  const double below_mm = rows * lg.entry_h_mm + 1.5 * ch;
+  if (best_count == 0 || below_mm > 0.45 * f.page_h) {
+    // A free spot inside, or (last resort, very many entries) the least crowded one.
+    lg.position = spots[best].position | PL_POSITION_INSIDE;
+  } else {
+    // Every spot is crowded: put the legend below the plot, in as many columns as fit.
+    lg.inside = false;
+    lg.columns = columns;
+    set_viewport(f, below_mm);
+    read_viewport_mm(f);
+  }
+}
+
+// Grid (major ticks), behind everything.
+void draw_grid(const Frame& f) {
+  const Axis &ax = f.ax, &ay = f.ay;
   plcol0(kGrid);
-  plwidth(1.0 * text_scale);
+  plwidth(1.0 * f.text_scale);
   for (const Tick& t : ax.ticks)
     if (!t.label.empty() && t.at > ax.lo && t.at < ax.hi) pljoin(t.at, ay.lo, t.at, ay.hi);
   for (const Tick& t : ay.ticks)
     if (!t.label.empty() && t.at > ay.lo && t.at < ay.hi) pljoin(ax.lo, t.at, ax.hi, t.at);
+}
 
-  // Curves: every line first, then every marker, so that markers stay visible.
-  const double line_width = 2.2 * text_scale;
+// Curves: every line first, then every marker, so that markers stay visible.
+void draw_curves(const PlotSpec& spec, const Frame& f) {
   std::vector<std::vector<PLFLT>> px(spec.curves.size()), py(spec.curves.size());
   for (std::size_t i = 0; i < spec.curves.size(); ++i) {
     const Curve& c = spec.curves[i];
     for (std::size_t k = 0; k < c.x.size(); ++k) {
-      px[i].push_back(ax.to_plot(c.x[k]));
-      py[i].push_back(ay.to_plot(c.y[k]));
+      px[i].push_back(f.ax.to_plot(c.x[k]));
+      py[i].push_back(f.ay.to_plot(c.y[k]));
     }
   }
   pllsty(1);
-  plwidth(line_width);
+  plwidth(f.line_width);
   for (std::size_t i = 0; i < spec.curves.size(); ++i) {
     if (spec.curves[i].style == "points" || px[i].size() < 2) continue;
     plcol0(colour_index(spec.curves[i], i));
     plline(static_cast<PLINT>(px[i].size()), px[i].data(), py[i].data());
   }
-  plschr(0, kMarkerScale * text_scale);
+  plschr(0, kMarkerScale * f.text_scale);
   for (std::size_t i = 0; i < spec.curves.size(); ++i) {
     if (spec.curves[i].style == "line" && px[i].size() > 1) continue;  // a lone point is marked
     plcol0(colour_index(spec.curves[i], i));
     plstring(static_cast<PLINT>(px[i].size()), px[i].data(), py[i].data(), kMarkers[i % 8]);
   }
-  plschr(0, 1.05 * text_scale);
+  plschr(0, 1.05 * f.text_scale);
+}
 
-  // Frame and ticks (inward, on all four sides).
+// Frame and ticks (inward, on all four sides).
+void draw_frame(const Frame& f) {
+  const Axis &ax = f.ax, &ay = f.ay;
   plcol0(kBlack);
-  plwidth(1.2 * text_scale);
+  plwidth(1.2 * f.text_scale);
   pllsty(1);
   plbox("bc", 0, 0, "bc", 0, 0);
-  const double major_mm = 0.9 * ch, minor_mm = 0.45 * ch;
-  const double wx = (ax.hi - ax.lo) / vp_w, wy = (ay.hi - ay.lo) / vp_h;  // world units per mm
+  const double major_mm = 0.9 * f.ch, minor_mm = 0.45 * f.ch;
+  const double wx = (ax.hi - ax.lo) / f.vp_w, wy = (ay.hi - ay.lo) / f.vp_h;  // world units per mm
   for (const Tick& t : ax.ticks) {
     if (t.at < ax.lo - 1e-12 || t.at > ax.hi + 1e-12) continue;
     const double len = (t.label.empty() ? minor_mm : major_mm) * wy;
@@ -545,8 +609,14 @@ void draw(const std::string& path, const PlotSpec& spec) {
     pljoin(ax.lo, t.at, ax.lo + len, t.at);
     pljoin(ax.hi, t.at, ax.hi - len, t.at);
   }
+}
 
-  // Tick labels; an x label that would touch the previous one is left out.
+// Tick labels; an x label that would touch the previous one is left out, and so is a y label
+// too close to the one below.
+void draw_tick_labels(const Frame& f) {
+  const Axis &ax = f.ax, &ay = f.ay;
+  const PLFLT ch = f.ch;
+  const double vp_w = f.vp_w, vp_h = f.vp_h;
   double prev_right = -1e300;
   for (const Tick& t : ax.ticks) {
     if (t.label.empty()) continue;
@@ -561,60 +631,80 @@ void draw(const std::string& path, const PlotSpec& spec) {
     if (t.label.empty()) continue;
     const double pos = (t.at - ay.lo) / (ay.hi - ay.lo);
     if (pos - 0.5 * ch / vp_h < prev_top + 0.4 * ch / vp_h) continue;
-    plmtex("lv", ytick_disp, pos, 1.0, t.label.c_str());
+    plmtex("lv", f.ytick_disp, pos, 1.0, t.label.c_str());
     prev_top = pos + 0.5 * ch / vp_h;
   }
+}
 
-  // Axis labels and title.
-  if (!xlabel.empty()) plmtex("b", xlabel_disp, 0.5, 0.5, xlabel.c_str());
-  if (!ylabel.empty()) plmtex("l", ylabel_disp, 0.5, 0.5, ylabel.c_str());
-  if (has_title) {  // centred on the plot; a long title is set smaller to stay on the page
-    const double room = vp_w + 2 * std::min(m_left, m_right) * ch - 2 * ch;
-    const double width = 1.25 * text_width_chars(spec.title) * ch;
-    plschr(0, 1.25 * text_scale * std::clamp(room / width, 0.6, 1.0));
-    plmtex("t", title_disp, 0.5, 0.5, spec.title.c_str());
-    plschr(0, 1.05 * text_scale);
+// Axis labels and title.
+void draw_titles(const PlotSpec& spec, const Frame& f) {
+  if (!f.xlabel.empty()) plmtex("b", f.xlabel_disp, 0.5, 0.5, f.xlabel.c_str());
+  if (!f.ylabel.empty()) plmtex("l", f.ylabel_disp, 0.5, 0.5, f.ylabel.c_str());
+  if (f.has_title) {  // centred on the plot; a long title is set smaller to stay on the page
+    const double room = f.vp_w + 2 * std::min(f.m_left, f.m_right) * f.ch - 2 * f.ch;
+    const double width = 1.25 * text_width_chars(spec.title) * f.ch;
+    plschr(0, 1.25 * f.text_scale * std::clamp(room / width, 0.6, 1.0));
+    plmtex("t", f.title_disp, 0.5, 0.5, spec.title.c_str());
+    plschr(0, 1.05 * f.text_scale);
   }
+}
 
-  // Legend.
-  if (!listed.empty()) {
-    const PLINT n = static_cast<PLINT>(listed.size());
-    std::vector<PLINT> opts(n), text_colours(n, kBlack), line_colours(n), line_styles(n, 1),
-        symbol_colours(n), symbol_numbers(n, 1), box_colours(n, 0), box_patterns(n, 0);
-    std::vector<PLFLT> line_widths(n, line_width), symbol_scales(n, kMarkerScale * text_scale), box_scales(n, 1),
-        box_widths(n, 1);
-    std::vector<const char*> texts(n), symbols(n);
-    for (PLINT j = 0; j < n; ++j) {
-      const std::size_t i = listed[j];
-      const Curve& c = spec.curves[i];
-      const bool lone = c.x.size() == 1;  // drawn as a marker whatever its style
-      opts[j] = (c.style != "points" && !lone ? PL_LEGEND_LINE : 0) |
-                (c.style != "line" || lone ? PL_LEGEND_SYMBOL : 0);
-      line_colours[j] = symbol_colours[j] = colour_index(c, i);
-      symbol_numbers[j] = opts[j] & PL_LEGEND_LINE ? 2 : 3;  // pllegend cannot centre just one
-      texts[j] = c.label.c_str();
-      symbols[j] = kMarkers[i % 8];
-    }
-    PLINT opt = PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX;
-    PLINT position = legend_position;
-    // Offsets from the chosen standard position (none sideways for a centred legend).
-    double lx = (position & (PL_POSITION_LEFT | PL_POSITION_RIGHT)) ? inset_x : 0.0, ly = inset_y;
-    PLINT rows = n, cols = 1;
-    if (!legend_inside) {
-      position = PL_POSITION_BOTTOM | PL_POSITION_OUTSIDE;
-      cols = legend_columns;
-      rows = (n + cols - 1) / cols;
-      opt = PL_LEGEND_ROW_MAJOR;
-      lx = 0;
-      ly = (m_bottom - 0.3) * ch / vp_h;
-    }
-    PLFLT w = 0, h = 0;
-    pllegend(&w, &h, opt, position, lx, ly, sample_mm / vp_w, kWhite, kFrameGrey, 1, rows, cols, n,
-             opts.data(), 1.0, 1.05 * text_scale, text_spacing, 0.0, text_colours.data(), texts.data(),
-             box_colours.data(), box_patterns.data(), box_scales.data(), box_widths.data(),
-             line_colours.data(), line_styles.data(), line_widths.data(), symbol_colours.data(),
-             symbol_scales.data(), symbol_numbers.data(), symbols.data());
+// Legend with one entry per labelled curve, at the position chosen by place_legend.
+void draw_legend(const PlotSpec& spec, const Frame& f, const Legend& lg) {
+  const PLINT n = static_cast<PLINT>(lg.listed.size());
+  std::vector<PLINT> opts(n), text_colours(n, kBlack), line_colours(n), line_styles(n, 1),
+      symbol_colours(n), symbol_numbers(n, 1), box_colours(n, 0), box_patterns(n, 0);
+  std::vector<PLFLT> line_widths(n, f.line_width), symbol_scales(n, kMarkerScale * f.text_scale),
+      box_scales(n, 1), box_widths(n, 1);
+  std::vector<const char*> texts(n), symbols(n);
+  for (PLINT j = 0; j < n; ++j) {
+    const std::size_t i = lg.listed[j];
+    const Curve& c = spec.curves[i];
+    const bool lone = c.x.size() == 1;  // drawn as a marker whatever its style
+    opts[j] = (c.style != "points" && !lone ? PL_LEGEND_LINE : 0) |
+              (c.style != "line" || lone ? PL_LEGEND_SYMBOL : 0);
+    line_colours[j] = symbol_colours[j] = colour_index(c, i);
+    symbol_numbers[j] = opts[j] & PL_LEGEND_LINE ? 2 : 3;  // pllegend cannot centre just one
+    texts[j] = c.label.c_str();
+    symbols[j] = kMarkers[i % 8];
   }
+  PLINT opt = PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX;
+  PLINT position = lg.position;
+  // Offsets from the chosen standard position (none sideways for a centred legend).
+  double lx = (position & (PL_POSITION_LEFT | PL_POSITION_RIGHT)) ? lg.inset_x : 0.0, ly = lg.inset_y;
+  PLINT rows = n, cols = 1;
+  if (!lg.inside) {
+    position = PL_POSITION_BOTTOM | PL_POSITION_OUTSIDE;
+    cols = lg.columns;
+    rows = (n + cols - 1) / cols;
+    opt = PL_LEGEND_ROW_MAJOR;
+    lx = 0;
+    ly = (f.m_bottom - 0.3) * f.ch / f.vp_h;
+  }
+  PLFLT w = 0, h = 0;
+  pllegend(&w, &h, opt, position, lx, ly, lg.sample_mm / f.vp_w, kWhite, kFrameGrey, 1, rows, cols, n,
+           opts.data(), 1.0, 1.05 * f.text_scale, lg.text_spacing, 0.0, text_colours.data(), texts.data(),
+           box_colours.data(), box_patterns.data(), box_scales.data(), box_widths.data(),
+           line_colours.data(), line_styles.data(), line_widths.data(), symbol_colours.data(),
+           symbol_scales.data(), symbol_numbers.data(), symbols.data());
+}
+
+void draw(const std::string& path, const PlotSpec& spec) {
+  Frame f;
+  choose_axes(spec, f.ax, f.ay);
+  Stream stream;
+  open_page(path, spec);
+  measure_page(spec, f);
+  make_axis_ticks(f);
+  layout_margins(spec, f);
+  Legend lg = measure_legend(spec, f);
+  place_legend(spec, f, lg);
+  draw_grid(f);
+  draw_curves(spec, f);
+  draw_frame(f);
+  draw_tick_labels(f);
+  draw_titles(spec, f);
+  if (!lg.listed.empty()) draw_legend(spec, f, lg);
 }
 
 #endif  // PFEM_HAVE_PLPLOT
