@@ -893,19 +893,31 @@ void sweep_plot(Writer& w, const CsvTable& t, const ReportSweepPlot& sp, const s
   }
 }
 
-ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
-  fs::create_directories(out);
-  Writer w(out);
-  const json sj = load_json_or_note(dir / "sweep.json", w.res.missing, true);
-  std::optional<CsvTable> t = load_csv_or_note(dir / "sweep.csv", w.res.missing);
-  std::vector<std::string> variables;
+// What a sweep folder provides: its table, variables, case labels and report section.
+struct SweepInputs {
+  json sj;                                // sweep.json (null when missing)
+  std::optional<CsvTable> t;              // sweep.csv
+  std::vector<std::string> variables;     // sweep variables, first one on the x axis
+  std::vector<std::string> labels;        // case labels, in table order
+  ReportSpec spec;
+  std::string name;
+};
+
+// Reads sweep.json and sweep.csv; the report section is that kept in sweep.json, else that of
+// the first case. Missing files are noted in the writer.
+SweepInputs read_sweep_inputs(const fs::path& dir, Writer& w) {
+  SweepInputs in;
+  in.sj = load_json_or_note(dir / "sweep.json", w.res.missing, true);
+  in.t = load_csv_or_note(dir / "sweep.csv", w.res.missing);
+  const json& sj = in.sj;
+  const std::optional<CsvTable>& t = in.t;
+  std::vector<std::string>& variables = in.variables;
   if (sj.is_object() && sj.contains("variable_order") && sj["variable_order"].is_array())
     for (const auto& v : sj["variable_order"])
       if (v.is_string()) variables.push_back(v);
   if (variables.empty() && t && t->columns.size() > 1 && t->columns[0] == "case") variables.push_back(t->columns[1]);
-  // The report section: kept in sweep.json, else that of the first case.
   json report = sj.is_object() && sj.contains("report") ? sj["report"] : json();
-  std::vector<std::string> labels;
+  std::vector<std::string>& labels = in.labels;
   if (t && has_column(*t, "case"))
     for (const auto& row : t->rows) labels.push_back(row[t->column_index("case")]);
   else if (sj.is_object() && sj.contains("cases") && sj["cases"].is_array())
@@ -915,146 +927,184 @@ ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
     const json r = load_json_or_note(dir / labels[0] / "case.resolved.json", ignore, false);
     if (r.is_object() && r.contains("report")) report = r["report"];
   }
-  const ReportSpec spec = spec_or_note(report, w.res.missing);
-  const std::string name = sj.is_object() ? sj.value("name", dir.filename().string()) : dir.filename().string();
+  in.spec = spec_or_note(report, w.res.missing);
+  in.name = sj.is_object() ? sj.value("name", dir.filename().string()) : dir.filename().string();
+  return in;
+}
+
+// Per-case reports in sub-folders of out; returns the link to each case's report.md.
+std::map<std::string, std::string> sweep_case_reports(Writer& w, const fs::path& dir, const fs::path& out,
+                                                      const SweepInputs& in) {
+  std::map<std::string, std::string> case_links;
+  const std::optional<CsvTable>& t = in.t;
+  const std::vector<std::string>& variables = in.variables;
+  for (const std::string& label : in.labels) {
+    if (label.empty() || !is_run_dir(dir / label)) {
+      w.missing("case " + label + ": no run folder");
+      continue;
+    }
+    std::optional<double> x;
+    if (t && !variables.empty() && has_column(*t, variables[0]) && has_column(*t, "case"))
+      for (const auto& row : t->rows)
+        if (row[t->column_index("case")] == label) x = to_number(row[t->column_index(variables[0])]);
+    const ReportResult r = run_report(dir / label, out / label, " (case of the sweep `" + in.name + "`)", x);
+    for (const auto& p : r.pictures) w.res.pictures.push_back(label + "/" + p);
+    for (const auto& m : r.missing) w.res.missing.push_back(label + ": " + m);
+    case_links[label] = label + "/report.md";
+  }
+  return case_links;
+}
+
+// Table of the cases: label (linked to its report), variables, run columns and plotted values.
+void sweep_cases_table(Writer& w, const CsvTable& t, const SweepInputs& in,
+                       std::map<std::string, std::string>& case_links) {
+  std::vector<std::string> cols = {"case"};
+  for (const auto& v : in.variables) cols.push_back(v);
+  std::vector<std::string> run_cols = sweep_run_columns();
+  run_cols.insert(run_cols.end(), {"increments", "cutbacks"});
+  for (const std::string& c : run_cols)
+    if (has_column(t, c)) cols.push_back(c);
+  for (const auto& sp : in.spec.sweep_plots)
+    if (has_column(t, sp.y) && std::find(cols.begin(), cols.end(), sp.y) == cols.end()) cols.push_back(sp.y);
+  w.md += "|";
+  for (const auto& c : cols) w.md += " " + markdown_escape(c) + " |";
+  w.md += "\n|";
+  for (std::size_t i = 0; i < cols.size(); ++i) w.md += "---|";
+  w.md += "\n";
+  for (const auto& row : t.rows) {
+    w.md += "|";
+    for (const auto& c : cols) {
+      if (!has_column(t, c)) {
+        w.md += " – |";
+        continue;
+      }
+      std::string v = row[t.column_index(c)];
+      const double d = to_number(v);
+      if (std::isfinite(d) && v.size() > 8) v = number_text(d);
+      if (c == "case" && case_links.count(v)) v = "[" + v + "](" + case_links[v] + ")";
+      w.md += " " + markdown_escape(v) + " |";
+    }
+    w.md += "\n";
+  }
+  w.md += "\n";
+}
+
+// Default plots against the sweep variable: wall time, then every other numeric column of the
+// cases grouped by quantity.
+void default_sweep_plots(Writer& w, const CsvTable& t, const std::vector<std::string>& variables,
+                         std::vector<std::string>& notes) {
+  ReportSweepPlot wall;
+  wall.y = "wall_s";
+  wall.title = "Wall time per case";
+  wall.ylabel = "wall time [s]";
+  sweep_plot(w, t, wall, variables[0], notes);
+  std::vector<std::string> rest;
+  for (const auto& c : t.columns) {
+    if (kBaseColumns.count(c) || kRunKeys.count(c) || c.rfind("summary_", 0) == 0 ||
+        std::find(variables.begin(), variables.end(), c) != variables.end())
+      continue;
+    const auto v = numeric_column(t, t.column_index(c));
+    if (std::any_of(v.begin(), v.end(), [](double d) { return std::isfinite(d); })) rest.push_back(c);
+  }
+  for (const ColumnGroup& g : group_by_suffix(rest)) {
+    PlotSpec ps;
+    ps.title = plplot_literal("final " + g.suffix + " vs " + variables[0]);
+    ps.xlabel = plplot_literal(variables[0]);
+    ps.ylabel = plplot_literal(g.suffix);
+    for (std::size_t i = 0; i < g.columns.size(); ++i) {
+      auto c = table_curve(t, variables[0], g.columns[i], g.columns.size() > 1 ? g.labels[i] : "", notes, "sweep.csv");
+      if (!c) continue;
+      sort_curve_by_x(*c);
+      c->style = "line+points";
+      ps.curves.push_back(*c);
+    }
+    if (!ps.curves.empty())
+      w.plot("sweep_" + g.suffix, ps,
+             fmt::format("final value of {} against {}", fmt::join(g.columns, ", "), variables[0]));
+  }
+}
+
+// Plots against the sweep variable: those of the report section, else the defaults.
+void sweep_plots_section(Writer& w, const SweepInputs& in) {
+  w.md += "## Against the sweep variable\n\n";
+  const std::optional<CsvTable>& t = in.t;
+  const std::vector<std::string>& variables = in.variables;
+  if (t && !variables.empty()) {
+    std::vector<std::string> notes;
+    if (!in.spec.sweep_plots.empty()) {
+      for (const auto& sp : in.spec.sweep_plots) {
+        std::vector<std::string> n;
+        sweep_plot(w, *t, sp, sp.x.empty() ? variables[0] : sp.x, n);
+        for (auto& m : n) notes.push_back(sp.json_path + ": " + m);
+      }
+    } else {
+      default_sweep_plots(w, *t, variables, notes);
+    }
+    for (auto& n : notes) w.missing(n);
+  } else {
+    w.md += "No sweep table or variable.\n\n";
+  }
+}
+
+// One table of measured vs reference values; rows without a column or a matching case say so.
+void sweep_reference_table(Writer& w, const SweepInputs& in, std::size_t k) {
+  const std::optional<CsvTable>& t = in.t;
+  const std::vector<std::string>& variables = in.variables;
+  const ReportTable& tb = in.spec.tables[k];
+  w.md += "### " + markdown_escape(tb.title.empty() ? fmt::format("Table {}", k + 1) : tb.title) + "\n\n";
+  w.md += "| quantity | case | measured | reference | difference |\n|---|---|---|---|---|\n";
+  for (const ReportTableRow& r : tb.rows) {
+    if (!t) break;
+    if (!has_column(*t, r.column)) {
+      w.missing(fmt::format("report.tables[{}]: column '{}' not in sweep.csv", k, r.column));
+      w.md += fmt::format("| {} | – | missing | {} | – |\n", markdown_escape(r.label), r.reference ? number_text(*r.reference) : "–");
+      continue;
+    }
+    bool matched = false;
+    for (const auto& row : t->rows) {
+      const double xv = variables.empty() ? kNaN : to_number(row[t->column_index(variables[0])]);
+      if (r.x && !same_x(xv, *r.x)) continue;
+      matched = true;
+      const double v = to_number(row[t->column_index(r.column)]);
+      w.md += fmt::format("| {} | {} | {} | {} | {} |\n", markdown_escape(r.label), markdown_escape(row[0]),
+                          std::isfinite(v) ? number_text(v) : "missing",
+                          r.reference ? number_text(*r.reference) : "–", difference_text(v, r.reference));
+    }
+    if (!matched) {
+      w.missing(fmt::format("report.tables[{}]: no case with {} = {}", k, variables.empty() ? "x" : variables[0], number_text(*r.x)));
+      w.md += fmt::format("| {} | {} = {} | no such case | {} | – |\n", markdown_escape(r.label),
+                          variables.empty() ? "x" : variables[0], number_text(*r.x),
+                          r.reference ? number_text(*r.reference) : "–");
+    }
+  }
+  w.md += "\n";
+}
+
+ReportResult sweep_report(const fs::path& dir, const fs::path& out) {
+  fs::create_directories(out);
+  Writer w(out);
+  const SweepInputs in = read_sweep_inputs(dir, w);
+  const std::vector<std::string>& variables = in.variables;
   w.res.sweep = true;
-  w.md += "# Sweep report: " + markdown_escape(spec.title.empty() ? name : spec.title) + "\n\n";
+  w.md += "# Sweep report: " + markdown_escape(in.spec.title.empty() ? in.name : in.spec.title) + "\n\n";
   w.md += fmt::format("Sweep folder: `{}`; sweep variable(s): {}. Combined table: [sweep.csv]({}), [sweep.md]({}).\n\n",
                       dir.string(), variables.empty() ? "unknown" : "`" + fmt::format("{}", fmt::join(variables, "`, `")) + "`",
                       fs::relative(dir / "sweep.csv", out).generic_string(),
                       fs::relative(dir / "sweep.md", out).generic_string());
   // Per-case reports first (their pictures live in sub-folders), so the table can link them.
   std::map<std::string, std::string> case_links;
-  if (spec.case_reports)
-    for (const std::string& label : labels) {
-      if (label.empty() || !is_run_dir(dir / label)) {
-        w.missing("case " + label + ": no run folder");
-        continue;
-      }
-      std::optional<double> x;
-      if (t && !variables.empty() && has_column(*t, variables[0]) && has_column(*t, "case"))
-        for (const auto& row : t->rows)
-          if (row[t->column_index("case")] == label) x = to_number(row[t->column_index(variables[0])]);
-      const ReportResult r = run_report(dir / label, out / label, " (case of the sweep `" + name + "`)", x);
-      for (const auto& p : r.pictures) w.res.pictures.push_back(label + "/" + p);
-      for (const auto& m : r.missing) w.res.missing.push_back(label + ": " + m);
-      case_links[label] = label + "/report.md";
-    }
+  if (in.spec.case_reports) case_links = sweep_case_reports(w, dir, out, in);
   w.md += "## Cases\n\n";
-  if (t) {
-    std::vector<std::string> cols = {"case"};
-    for (const auto& v : variables) cols.push_back(v);
-    std::vector<std::string> run_cols = sweep_run_columns();
-    run_cols.insert(run_cols.end(), {"increments", "cutbacks"});
-    for (const std::string& c : run_cols)
-      if (has_column(*t, c)) cols.push_back(c);
-    for (const auto& sp : spec.sweep_plots)
-      if (has_column(*t, sp.y) && std::find(cols.begin(), cols.end(), sp.y) == cols.end()) cols.push_back(sp.y);
-    w.md += "|";
-    for (const auto& c : cols) w.md += " " + markdown_escape(c) + " |";
-    w.md += "\n|";
-    for (std::size_t i = 0; i < cols.size(); ++i) w.md += "---|";
-    w.md += "\n";
-    for (const auto& row : t->rows) {
-      w.md += "|";
-      for (const auto& c : cols) {
-        if (!has_column(*t, c)) {
-          w.md += " – |";
-          continue;
-        }
-        std::string v = row[t->column_index(c)];
-        const double d = to_number(v);
-        if (std::isfinite(d) && v.size() > 8) v = number_text(d);
-        if (c == "case" && case_links.count(v)) v = "[" + v + "](" + case_links[v] + ")";
-        w.md += " " + markdown_escape(v) + " |";
-      }
-      w.md += "\n";
-    }
-    w.md += "\n";
-  }
-  // Plots against the sweep variable.
-  w.md += "## Against the sweep variable\n\n";
-  if (t && !variables.empty()) {
-    std::vector<std::string> notes;
-    if (!spec.sweep_plots.empty()) {
-      for (const auto& sp : spec.sweep_plots) {
-        std::vector<std::string> n;
-        sweep_plot(w, *t, sp, sp.x.empty() ? variables[0] : sp.x, n);
-        for (auto& m : n) notes.push_back(sp.json_path + ": " + m);
-      }
-    } else {
-      // Defaults: wall time, then every other numeric column of the cases grouped by quantity.
-      ReportSweepPlot wall;
-      wall.y = "wall_s";
-      wall.title = "Wall time per case";
-      wall.ylabel = "wall time [s]";
-      sweep_plot(w, *t, wall, variables[0], notes);
-      std::vector<std::string> rest;
-      for (const auto& c : t->columns) {
-        if (kBaseColumns.count(c) || kRunKeys.count(c) || c.rfind("summary_", 0) == 0 ||
-            std::find(variables.begin(), variables.end(), c) != variables.end())
-          continue;
-        const auto v = numeric_column(*t, t->column_index(c));
-        if (std::any_of(v.begin(), v.end(), [](double d) { return std::isfinite(d); })) rest.push_back(c);
-      }
-      for (const ColumnGroup& g : group_by_suffix(rest)) {
-        PlotSpec ps;
-        ps.title = plplot_literal("final " + g.suffix + " vs " + variables[0]);
-        ps.xlabel = plplot_literal(variables[0]);
-        ps.ylabel = plplot_literal(g.suffix);
-        for (std::size_t i = 0; i < g.columns.size(); ++i) {
-          auto c = table_curve(*t, variables[0], g.columns[i], g.columns.size() > 1 ? g.labels[i] : "", notes, "sweep.csv");
-          if (!c) continue;
-          sort_curve_by_x(*c);
-          c->style = "line+points";
-          ps.curves.push_back(*c);
-        }
-        if (!ps.curves.empty())
-          w.plot("sweep_" + g.suffix, ps,
-                 fmt::format("final value of {} against {}", fmt::join(g.columns, ", "), variables[0]));
-      }
-    }
-    for (auto& n : notes) w.missing(n);
-  } else {
-    w.md += "No sweep table or variable.\n\n";
-  }
+  if (in.t) sweep_cases_table(w, *in.t, in, case_links);
+  sweep_plots_section(w, in);
   // Measured vs reference.
-  if (!spec.tables.empty()) {
+  if (!in.spec.tables.empty()) {
     w.md += "## Tables\n\n";
-    for (std::size_t k = 0; k < spec.tables.size(); ++k) {
-      const ReportTable& tb = spec.tables[k];
-      w.md += "### " + markdown_escape(tb.title.empty() ? fmt::format("Table {}", k + 1) : tb.title) + "\n\n";
-      w.md += "| quantity | case | measured | reference | difference |\n|---|---|---|---|---|\n";
-      for (const ReportTableRow& r : tb.rows) {
-        if (!t) break;
-        if (!has_column(*t, r.column)) {
-          w.missing(fmt::format("report.tables[{}]: column '{}' not in sweep.csv", k, r.column));
-          w.md += fmt::format("| {} | – | missing | {} | – |\n", markdown_escape(r.label), r.reference ? number_text(*r.reference) : "–");
-          continue;
-        }
-        bool matched = false;
-        for (const auto& row : t->rows) {
-          const double xv = variables.empty() ? kNaN : to_number(row[t->column_index(variables[0])]);
-          if (r.x && !same_x(xv, *r.x)) continue;
-          matched = true;
-          const double v = to_number(row[t->column_index(r.column)]);
-          w.md += fmt::format("| {} | {} | {} | {} | {} |\n", markdown_escape(r.label), markdown_escape(row[0]),
-                              std::isfinite(v) ? number_text(v) : "missing",
-                              r.reference ? number_text(*r.reference) : "–", difference_text(v, r.reference));
-        }
-        if (!matched) {
-          w.missing(fmt::format("report.tables[{}]: no case with {} = {}", k, variables.empty() ? "x" : variables[0], number_text(*r.x)));
-          w.md += fmt::format("| {} | {} = {} | no such case | {} | – |\n", markdown_escape(r.label),
-                              variables.empty() ? "x" : variables[0], number_text(*r.x),
-                              r.reference ? number_text(*r.reference) : "–");
-        }
-      }
-      w.md += "\n";
-    }
+    for (std::size_t k = 0; k < in.spec.tables.size(); ++k) sweep_reference_table(w, in, k);
   }
   if (!case_links.empty()) {
     w.md += "## Case reports\n\n";
-    for (const auto& label : labels)
+    for (const auto& label : in.labels)
       if (case_links.count(label)) w.md += "- [" + label + "](" + case_links[label] + ")\n";
     w.md += "\n";
   }

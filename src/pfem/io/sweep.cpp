@@ -460,134 +460,133 @@ struct Running {
   Clock::time_point start;
 };
 
-}  // namespace
+// Progress of a sweep: results so far, the children still running and how many are done.
+struct SweepState {
+  const fs::path& dir;
+  const std::vector<SweepCase>& cases;
+  const SweepRunOptions& opt;
+  std::vector<SweepCaseResult> results;
+  std::vector<Running> running;
+  std::size_t next = 0, done = 0;
+};
 
-std::vector<SweepCaseResult> run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases,
-                                       const SweepRunOptions& opt) {
-  const fs::path dir(opt.out_dir);
-  fs::create_directories(dir);
-  for (const char* f : {"sweep.csv", "sweep.md", "sweep.json"}) fs::remove(dir / f);
-  const int cores = available_cores();
-  int jobs = opt.jobs > 0 ? opt.jobs : cores;
-  jobs = std::max(1, std::min<int>(jobs, static_cast<int>(cases.size())));
-  const int threads = std::max(1, cores / jobs);  // jobs x threads <= cores
-
-  std::string exe = opt.executable;
+// The program the children run; /proc/self/exe is resolved so the logs name the real file.
+std::string resolve_executable(const std::string& executable) {
+  std::string exe = executable;
   if (exe == "/proc/self/exe") {
     std::error_code ec;
     const fs::path p = fs::read_symlink("/proc/self/exe", ec);
     if (!ec) exe = p.string();
   }
+  return exe;
+}
 
-  // Environment of the children: ours with OMP_NUM_THREADS replaced.
-  std::vector<std::string> env_text;
+// Environment of the children: ours with OMP_NUM_THREADS replaced. envp points into env_text,
+// so both must live as long as children are started.
+void child_environment(int threads, std::vector<std::string>& env_text, std::vector<char*>& envp) {
   for (char** e = environ; e && *e; ++e)
     if (std::strncmp(*e, "OMP_NUM_THREADS=", 16) != 0) env_text.emplace_back(*e);
   env_text.push_back(fmt::format("OMP_NUM_THREADS={}", threads));
-  std::vector<char*> envp;
   for (std::string& s : env_text) envp.push_back(s.data());
   envp.push_back(nullptr);
+}
 
-  for (const SweepCase& c : cases) {
-    fs::create_directories(dir / c.label);
-    write_text_atomic((dir / c.label / "case.json").string(), c.case_json.dump(2) + "\n");
+// Records the wall time of a finished case and its message (from summary.json, else the last
+// line of its log when it did not complete), and reports progress.
+void finish_case(SweepState& st, std::size_t k, double wall) {
+  SweepCaseResult& r = st.results[k];
+  r.wall_time = wall;
+  const fs::path cdir = st.dir / st.cases[k].label;
+  try {
+    const json s = json::parse(read_text(cdir / "summary.json"));
+    if (s.contains("message") && s["message"].is_string()) r.message = s["message"];
+  } catch (const std::exception&) {
   }
-  if (opt.progress) {
-    fmt::print("sweep {}: {} case(s), {} job(s) at a time x {} thread(s) each ({} core(s)) -> {}\n",
-               spec.name, cases.size(), jobs, threads, cores, dir.string());
+  if (r.message.empty() && r.status != "completed") r.message = last_line(read_text(cdir / "run.log"));
+  ++st.done;
+  if (st.opt.progress) {
+    fmt::print("[{}/{}] {} {} in {:.1f} s{}\n", st.done, st.cases.size(), st.cases[k].describe(),
+               r.status, wall, r.status == "completed" ? "" : ": " + r.message);
     std::fflush(stdout);
   }
+}
 
-  std::vector<SweepCaseResult> results(cases.size());
-  std::vector<Running> running;
-  std::size_t next = 0, done = 0;
-  const auto t0 = Clock::now();
-  auto finish = [&](std::size_t k, double wall) {
-    SweepCaseResult& r = results[k];
-    r.wall_time = wall;
-    const fs::path cdir = dir / cases[k].label;
-    try {
-      const json s = json::parse(read_text(cdir / "summary.json"));
-      if (s.contains("message") && s["message"].is_string()) r.message = s["message"];
-    } catch (const std::exception&) {
-    }
-    if (r.message.empty() && r.status != "completed") r.message = last_line(read_text(cdir / "run.log"));
-    ++done;
-    if (opt.progress) {
-      fmt::print("[{}/{}] {} {} in {:.1f} s{}\n", done, cases.size(), cases[k].describe(),
-                 r.status, wall, r.status == "completed" ? "" : ": " + r.message);
-      std::fflush(stdout);
-    }
-  };
-  while (next < cases.size() || !running.empty()) {
-    while (static_cast<int>(running.size()) < jobs && next < cases.size()) {
-      const std::size_t k = next++;
-      const SweepCase& c = cases[k];
-      SweepCaseResult& r = results[k];
-      r.label = c.label;
-      r.values = c.values;
-      const fs::path cdir = dir / c.label;
-      const std::string log = (cdir / "run.log").string();
-      const std::string case_file = (cdir / "case.json").string();
-      const std::string out = cdir.string();
-      std::vector<std::string> args = {exe, "run", case_file, "--out", out, "--no-progress"};
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      posix_spawn_file_actions_t fa;
-      posix_spawn_file_actions_init(&fa);
-      posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-      posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      posix_spawn_file_actions_adddup2(&fa, 1, 2);
-      pid_t pid = -1;
-      const int err = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), envp.data());
-      posix_spawn_file_actions_destroy(&fa);
-      if (err != 0) {
-        r.status = "internal_error";
-        r.message = fmt::format("cannot start {}: {}", exe, std::strerror(err));
-        ++done;
-        if (opt.progress) fmt::print("[{}/{}] {} {}: {}\n", done, cases.size(), c.describe(),
-                                     r.status, r.message);
-        continue;
-      }
-      if (opt.progress) {
-        fmt::print("started {} (pid {})\n", c.describe(), pid);
-        std::fflush(stdout);
-      }
-      running.push_back({pid, k, Clock::now()});
-    }
-    bool reaped = false;
-    for (std::size_t i = 0; i < running.size();) {
-      int status = 0;
-      const pid_t got_pid = waitpid(running[i].pid, &status, WNOHANG);
-      if (got_pid == 0 || (got_pid < 0 && errno == EINTR)) {
-        ++i;
-        continue;
-      }
-      const std::size_t k = running[i].index;
-      SweepCaseResult& r = results[k];
-      if (got_pid < 0) {
-        r.status = "internal_error";
-        r.message = std::string("waitpid: ") + std::strerror(errno);
-      } else if (WIFEXITED(status)) {
-        r.exit_code = WEXITSTATUS(status);
-        r.status = r.exit_code == 0   ? "completed"
-                   : r.exit_code == 3 ? "failed"
-                   : r.exit_code == 2 ? "input_error"
-                                      : "internal_error";
-      } else {
-        r.status = "killed";
-        r.exit_code = -1;
-        r.message = fmt::format("killed by signal {} ({})", WTERMSIG(status), strsignal(WTERMSIG(status)));
-      }
-      finish(k, std::chrono::duration<double>(Clock::now() - running[i].start).count());
-      running.erase(running.begin() + static_cast<std::ptrdiff_t>(i));
-      reaped = true;
-    }
-    if (!reaped && !running.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+// Starts case k as a child process with stdin from /dev/null and stdout + stderr in its
+// run.log. A child that cannot be started counts as done with an internal error.
+void start_case(SweepState& st, std::size_t k, const std::string& exe, std::vector<char*>& envp) {
+  const SweepCase& c = st.cases[k];
+  SweepCaseResult& r = st.results[k];
+  r.label = c.label;
+  r.values = c.values;
+  const fs::path cdir = st.dir / c.label;
+  const std::string log = (cdir / "run.log").string();
+  const std::string case_file = (cdir / "case.json").string();
+  const std::string out = cdir.string();
+  std::vector<std::string> args = {exe, "run", case_file, "--out", out, "--no-progress"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  const int err = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), envp.data());
+  posix_spawn_file_actions_destroy(&fa);
+  if (err != 0) {
+    r.status = "internal_error";
+    r.message = fmt::format("cannot start {}: {}", exe, std::strerror(err));
+    ++st.done;
+    if (st.opt.progress) fmt::print("[{}/{}] {} {}: {}\n", st.done, st.cases.size(), c.describe(),
+                                    r.status, r.message);
+    return;
   }
+  if (st.opt.progress) {
+    fmt::print("started {} (pid {})\n", c.describe(), pid);
+    std::fflush(stdout);
+  }
+  st.running.push_back({pid, k, Clock::now()});
+}
 
-  write_sweep_table(opt.out_dir, spec, results);
+// Collects every child that has exited, without blocking, and sets its status from the exit
+// code or signal. Returns whether any was collected.
+bool reap_children(SweepState& st) {
+  bool reaped = false;
+  for (std::size_t i = 0; i < st.running.size();) {
+    int status = 0;
+    const pid_t got_pid = waitpid(st.running[i].pid, &status, WNOHANG);
+    if (got_pid == 0 || (got_pid < 0 && errno == EINTR)) {
+      ++i;
+      continue;
+    }
+    const std::size_t k = st.running[i].index;
+    SweepCaseResult& r = st.results[k];
+    if (got_pid < 0) {
+      r.status = "internal_error";
+      r.message = std::string("waitpid: ") + std::strerror(errno);
+    } else if (WIFEXITED(status)) {
+      r.exit_code = WEXITSTATUS(status);
+      r.status = r.exit_code == 0   ? "completed"
+                 : r.exit_code == 3 ? "failed"
+                 : r.exit_code == 2 ? "input_error"
+                                    : "internal_error";
+    } else {
+      r.status = "killed";
+      r.exit_code = -1;
+      r.message = fmt::format("killed by signal {} ({})", WTERMSIG(status), strsignal(WTERMSIG(status)));
+    }
+    finish_case(st, k, std::chrono::duration<double>(Clock::now() - st.running[i].start).count());
+    st.running.erase(st.running.begin() + static_cast<std::ptrdiff_t>(i));
+    reaped = true;
+  }
+  return reaped;
+}
+
+// sweep.json: the sweep's definition, how it was run and the outcome of every case.
+json sweep_json(const SweepSpec& spec, const SweepRunOptions& opt,
+                const std::vector<SweepCaseResult>& results, int jobs, int threads,
+                Clock::time_point t0) {
   json sj;
   sj["name"] = spec.name;
   sj["case"] = opt.source_path;
@@ -613,8 +612,49 @@ std::vector<SweepCaseResult> run_sweep(const SweepSpec& spec, const std::vector<
     sj["cases"].push_back(c);
   }
   sj["report"] = opt.report;
+  return sj;
+}
+
+}  // namespace
+
+std::vector<SweepCaseResult> run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases,
+                                       const SweepRunOptions& opt) {
+  const fs::path dir(opt.out_dir);
+  fs::create_directories(dir);
+  for (const char* f : {"sweep.csv", "sweep.md", "sweep.json"}) fs::remove(dir / f);
+  const int cores = available_cores();
+  int jobs = opt.jobs > 0 ? opt.jobs : cores;
+  jobs = std::max(1, std::min<int>(jobs, static_cast<int>(cases.size())));
+  const int threads = std::max(1, cores / jobs);  // jobs x threads <= cores
+
+  const std::string exe = resolve_executable(opt.executable);
+  std::vector<std::string> env_text;
+  std::vector<char*> envp;
+  child_environment(threads, env_text, envp);
+
+  for (const SweepCase& c : cases) {
+    fs::create_directories(dir / c.label);
+    write_text_atomic((dir / c.label / "case.json").string(), c.case_json.dump(2) + "\n");
+  }
+  if (opt.progress) {
+    fmt::print("sweep {}: {} case(s), {} job(s) at a time x {} thread(s) each ({} core(s)) -> {}\n",
+               spec.name, cases.size(), jobs, threads, cores, dir.string());
+    std::fflush(stdout);
+  }
+
+  SweepState st{dir, cases, opt, std::vector<SweepCaseResult>(cases.size()), {}};
+  const auto t0 = Clock::now();
+  while (st.next < cases.size() || !st.running.empty()) {
+    while (static_cast<int>(st.running.size()) < jobs && st.next < cases.size())
+      start_case(st, st.next++, exe, envp);
+    const bool reaped = reap_children(st);
+    if (!reaped && !st.running.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+
+  write_sweep_table(opt.out_dir, spec, st.results);
+  const json sj = sweep_json(spec, opt, st.results, jobs, threads, t0);
   write_text_atomic((dir / "sweep.json").string(), sj.dump(2) + "\n");
-  return results;
+  return std::move(st.results);
 }
 
 void write_sweep_table(const std::string& out_dir, const SweepSpec& spec,
