@@ -341,58 +341,37 @@ struct BuildScratch {
   std::vector<int32_t> kept_index;       // per finite face: kept-triangle index, or -1
 };
 
-BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShapeParams& params) {
-  const std::size_t n = points.size();
-  BodyMesh mesh;
+namespace {
 
-  Delaunay dt;
-  insert_cloud(points, dt);
-
-  mesh.nodal_h.assign(n, 0.0);
-  mesh.is_free.assign(n, 1);
-  if (dt.dimension() < 2) {
-    // Fewer than 3 distinct points or all collinear: no triangle, every particle is free.
-    if (dt.dimension() == 1) nodal_h_from_cgal_edges(points, dt, mesh.nodal_h);
-    finish_boundary(points, mesh);
-    return mesh;
-  }
-
-  // Work in CGAL's vertex order, which is the spatial-sort order of the insertion: neighbouring
-  // vertices then sit close in memory, which matters once the cloud no longer fits in cache.
-  // The vertex info is switched from the particle index to this rank (the particle index is kept
-  // in local_of); outputs are translated back to particle indices.
-  thread_local BuildScratch scratch;
+// Switches the vertex info from the particle index to the vertex rank in CGAL's order, keeping
+// the particle index in local_of and the position in point. Returns the number of vertices.
+int32_t rank_vertices(Delaunay& dt, BuildScratch& scratch) {
   const int32_t n_vertices = static_cast<int32_t>(dt.number_of_vertices());
-  std::vector<Vec2>& point = scratch.point;
-  std::vector<int32_t>& local_of = scratch.local_of;
-  std::vector<VertexWork>& work = scratch.work;
-  point.resize(n_vertices);
-  local_of.resize(n_vertices);
-  work.assign(n_vertices, {0.0, 0.0, 0.0, 0, 0});
-  {
-    int32_t rank = 0;
-    for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v, ++rank) {
-      local_of[rank] = v->info();
-      point[rank] = Vec2(v->point().x(), v->point().y());
-      v->info() = rank;
-    }
+  scratch.point.resize(n_vertices);
+  scratch.local_of.resize(n_vertices);
+  scratch.work.assign(n_vertices, {0.0, 0.0, 0.0, 0, 0});
+  int32_t rank = 0;
+  for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v, ++rank) {
+    scratch.local_of[rank] = v->info();
+    scratch.point[rank] = Vec2(v->point().x(), v->point().y());
+    v->info() = rank;
   }
+  return n_vertices;
+}
 
-  // CGAL's faces are read once, into flat arrays: 12-byte triangles and neighbour indices are
-  // much denser than CGAL faces, so the later passes stream through less memory.
-  // Face info = dense index of a finite face, -1 for infinite faces.
+// CGAL's faces are read once, into flat arrays: 12-byte triangles and neighbour indices are
+// much denser than CGAL faces, so the later passes stream through less memory.
+// Face info = dense index of a finite face, -1 for infinite faces. Returns the face count.
+int32_t flatten_faces(Delaunay& dt, BuildScratch& scratch, std::vector<Triangle>& faces) {
   int32_t n_faces = 0;
   for (auto f = dt.all_faces_begin(); f != dt.all_faces_end(); ++f)
     f->info() = dt.is_infinite(f) ? -1 : n_faces++;
   TriangleNeighbors& across = scratch.across;
-  std::vector<int32_t>& kept_index = scratch.kept_index;
   across.resize(n_faces);
-  kept_index.resize(n_faces);
-  // Triangles by vertex rank until the filter compacts them (in place) into particle indices.
-  std::vector<Triangle>& faces = mesh.triangles;
+  scratch.kept_index.resize(n_faces);
   faces.resize(n_faces);
 
-  // Flatten: faces by vertex rank, plus the neighbour across each edge.
+  // Faces by vertex rank, plus the neighbour across each edge.
   for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
     const int32_t id = f->info();
     for (int i = 0; i < 3; ++i) {
@@ -400,30 +379,42 @@ BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShap
       across[id][i] = f->neighbor((i + 2) % 3)->info();
     }
   }
+  return n_faces;
+}
 
-  // Local h: mean Delaunay edge length per particle, ignoring outlier edges longer than twice a
-  // reference length. Long hull edges across a concavity would otherwise inflate h at boundary
-  // particles (and let the alpha filter keep the spanning triangles). The reference is the
-  // smallest mean edge length among the particle and its neighbours: a particle at a re-entrant
-  // corner, most of whose edges span the notch, borrows the spacing of a regular neighbour, while
-  // one unusually close neighbour (jittered or compacted clouds) barely moves a mean, so it does
-  // not shrink h and punch spurious holes into the body.
-  // The passes walk half-edges: the half-edge a->b of a face serves endpoint a only, since the
-  // face across holds b->a for b. A hull edge has a single half-edge, which serves both ends.
-  // Pass 1: mean length of all edges per vertex.
-  auto add_all = [&](int32_t v, double len) {
-    work[v].h_sum += len;
-    ++work[v].h_count;
-  };
+// Walks the half-edges of the first n_faces faces and calls add(vertex, edge length): the
+// half-edge a->b serves endpoint a only, since the face across holds b->a for b; a hull edge
+// has a single half-edge, which serves both ends.
+template <class Add>
+void for_each_half_edge(const std::vector<Triangle>& faces, int32_t n_faces,
+                        const TriangleNeighbors& across, const std::vector<Vec2>& point,
+                        Add&& add) {
   for (int32_t t = 0; t < n_faces; ++t) {
     const Triangle& tri = faces[t];
     for (int e = 0; e < 3; ++e) {
       const int32_t a = tri[e], b = tri[(e + 1) % 3];
       const double len = (point[a] - point[b]).norm();
-      add_all(a, len);
-      if (across[t][e] < 0) add_all(b, len);
+      add(a, len);
+      if (across[t][e] < 0) add(b, len);
     }
   }
+}
+
+// Local h: mean Delaunay edge length per particle, ignoring outlier edges longer than twice a
+// reference length. Long hull edges across a concavity would otherwise inflate h at boundary
+// particles (and let the alpha filter keep the spanning triangles). The reference is the
+// smallest mean edge length among the particle and its neighbours: a particle at a re-entrant
+// corner, most of whose edges span the notch, borrows the spacing of a regular neighbour, while
+// one unusually close neighbour (jittered or compacted clouds) barely moves a mean, so it does
+// not shrink h and punch spurious holes into the body. The result is left in work[v].h_sum.
+void compute_vertex_h(const std::vector<Triangle>& faces, int32_t n_faces,
+                      const TriangleNeighbors& across, const std::vector<Vec2>& point,
+                      std::vector<VertexWork>& work) {
+  // Pass 1: mean length of all edges per vertex.
+  for_each_half_edge(faces, n_faces, across, point, [&](int32_t v, double len) {
+    work[v].h_sum += len;
+    ++work[v].h_count;
+  });
   for (VertexWork& w : work) {
     w.mean_len = w.h_count > 0 ? w.h_sum / w.h_count : 0.0;
     w.ref_len = w.mean_len;
@@ -440,25 +431,23 @@ BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShap
     }
   }
   // Pass 2: mean of the non-outlier edges, len <= 2 ref_len.
-  auto add_edge = [&](int32_t v, double len) {
+  for_each_half_edge(faces, n_faces, across, point, [&](int32_t v, double len) {
     if (len <= 2.0 * work[v].ref_len) {
       work[v].h_sum += len;
       ++work[v].h_count;
     }
-  };
-  for (int32_t t = 0; t < n_faces; ++t) {
-    const Triangle& tri = faces[t];
-    for (int e = 0; e < 3; ++e) {
-      const int32_t a = tri[e], b = tri[(e + 1) % 3];
-      const double len = (point[a] - point[b]).norm();
-      add_edge(a, len);
-      if (across[t][e] < 0) add_edge(b, len);
-    }
-  }
+  });
   for (VertexWork& w : work) w.h_sum = w.h_count > 0 ? w.h_sum / w.h_count : 0.0;
+}
 
-  // Alpha filter + zero-area removal. Kept triangles are compacted in place (k <= t, so no
-  // unread face is overwritten) and translated to particle indices.
+// Alpha filter + zero-area removal. Kept triangles are compacted in place (k <= t, so no
+// unread face is overwritten) and translated to particle indices. Returns the kept count.
+int32_t filter_faces(const AlphaShapeParams& params, int32_t n_faces, BuildScratch& scratch,
+                     std::vector<Triangle>& faces) {
+  const std::vector<Vec2>& point = scratch.point;
+  const std::vector<int32_t>& local_of = scratch.local_of;
+  std::vector<VertexWork>& work = scratch.work;
+  std::vector<int32_t>& kept_index = scratch.kept_index;
   int32_t n_kept = 0;
   for (int32_t t = 0; t < n_faces; ++t) {
     const Triangle tri = faces[t];
@@ -481,10 +470,17 @@ BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShap
       kept_index[t] = -1;
     }
   }
+  return n_kept;
+}
 
-  // Adjacency among kept triangles: an edge of a kept triangle is a boundary edge iff the face
-  // across is infinite or was dropped; otherwise both triangles join one component
-  // (union-find, each kept-kept edge once from its higher-index face).
+// Adjacency among kept triangles: an edge of a kept triangle is a boundary edge iff the face
+// across is infinite or was dropped; otherwise both triangles join one component
+// (union-find, each kept-kept edge once from its higher-index face).
+void connect_kept_faces(int32_t n_faces, int32_t n_kept, const BuildScratch& scratch,
+                        BodyMesh& mesh) {
+  const TriangleNeighbors& across = scratch.across;
+  const std::vector<int32_t>& kept_index = scratch.kept_index;
+  const std::vector<Triangle>& faces = mesh.triangles;
   std::vector<int32_t>& parent = mesh.triangle_component;
   parent.resize(n_kept);
   for (int32_t k = 0; k < n_kept; ++k) parent[k] = k;
@@ -500,15 +496,46 @@ BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShap
         unite(parent, k, other_kept);
     }
   }
+}
+
+}  // namespace
+
+BodyMesh build_alpha_shape_mesh(const std::vector<Vec2>& points, const AlphaShapeParams& params) {
+  const std::size_t n = points.size();
+  BodyMesh mesh;
+
+  Delaunay dt;
+  insert_cloud(points, dt);
+
+  mesh.nodal_h.assign(n, 0.0);
+  mesh.is_free.assign(n, 1);
+  if (dt.dimension() < 2) {
+    // Fewer than 3 distinct points or all collinear: no triangle, every particle is free.
+    if (dt.dimension() == 1) nodal_h_from_cgal_edges(points, dt, mesh.nodal_h);
+    finish_boundary(points, mesh);
+    return mesh;
+  }
+
+  // Work in CGAL's vertex order, which is the spatial-sort order of the insertion: neighbouring
+  // vertices then sit close in memory, which matters once the cloud no longer fits in cache.
+  // Outputs are translated back to particle indices.
+  thread_local BuildScratch scratch;
+  const int32_t n_vertices = rank_vertices(dt, scratch);
+  // Triangles by vertex rank until the filter compacts them (in place) into particle indices.
+  std::vector<Triangle>& faces = mesh.triangles;
+  const int32_t n_faces = flatten_faces(dt, scratch, faces);
+  compute_vertex_h(faces, n_faces, scratch.across, scratch.point, scratch.work);
+  const int32_t n_kept = filter_faces(params, n_faces, scratch, faces);
+  connect_kept_faces(n_faces, n_kept, scratch, mesh);
   faces.resize(n_kept);
-  mesh.n_components = label_components(parent);
+  mesh.n_components = label_components(mesh.triangle_component);
 
   // Per-vertex results back to particle indices. Particles merged away as duplicates carry no
   // vertex and keep h = 0, free.
   for (int32_t rank = 0; rank < n_vertices; ++rank) {
-    const int32_t i = local_of[rank];
-    mesh.nodal_h[i] = work[rank].h_sum;
-    mesh.is_free[i] = work[rank].used ? 0 : 1;
+    const int32_t i = scratch.local_of[rank];
+    mesh.nodal_h[i] = scratch.work[rank].h_sum;
+    mesh.is_free[i] = scratch.work[rank].used ? 0 : 1;
   }
 
   finish_boundary(points, mesh);
