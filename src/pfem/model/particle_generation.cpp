@@ -325,33 +325,47 @@ class MshReader {
     expect_end("Nodes");
   }
 
-  void read_nodes_v4() {
-    const auto h = ints("$Nodes", 4, "'numEntityBlocks numNodes minNodeTag maxNodeTag'");
-    if (h[0] < 0 || h[1] < 0) fail("negative count in $Nodes header");
+  // A format-4 section of entity blocks: the 'numEntityBlocks numItems minTag maxTag' header,
+  // each block read by read_block (which returns how many items it held), the total checked
+  // against the header, then $End<name>.
+  template <class ReadBlock>
+  void read_blocks_v4(const std::string& name, const char* header, const char* noun,
+                      ReadBlock&& read_block) {
+    const std::string section = "$" + name;
+    const auto h = ints(section.c_str(), 4, header);
+    if (h[0] < 0 || h[1] < 0) fail("negative count in " + section + " header");
     long long total = 0;
-    for (long long b = 0; b < h[0]; ++b) {
-      const auto bh = ints("$Nodes", 4, "'entityDim entityTag parametric numNodesInBlock'");
-      const long long dim = bh[0], parametric = bh[2], count = bh[3];
-      if (dim < 0 || dim > 3 || count < 0 || (parametric != 0 && parametric != 1))
-        fail("invalid node block header");
-      std::vector<long long> tags;
-      tags.reserve(static_cast<size_t>(count));
-      for (long long k = 0; k < count; ++k) tags.push_back(ints("$Nodes", 1, "a node tag")[0]);
-      const size_t ncoord = 3 + (parametric ? static_cast<size_t>(dim) : 0);
-      for (long long k = 0; k < count; ++k) {
-        const auto t = split(need("$Nodes"));
-        if (t.size() != ncoord)
-          fail("expected " + std::to_string(ncoord) + " coordinates, got " + std::to_string(t.size()));
-        const Vec2 x(to_double(t[0], "x"), to_double(t[1], "y"));
-        for (size_t c = 2; c < t.size(); ++c) to_double(t[c], "a coordinate");
-        add_node(tags[static_cast<size_t>(k)], x);
-      }
-      total += count;
-    }
+    for (long long b = 0; b < h[0]; ++b) total += read_block();
     if (total != h[1])
-      fail("$Nodes header announces " + std::to_string(h[1]) + " nodes, blocks hold " +
+      fail(section + " header announces " + std::to_string(h[1]) + " " + noun + ", blocks hold " +
            std::to_string(total));
-    expect_end("Nodes");
+    expect_end(name);
+  }
+
+  void read_nodes_v4() {
+    read_blocks_v4("Nodes", "'numEntityBlocks numNodes minNodeTag maxNodeTag'", "nodes",
+                   [this] { return read_node_block_v4(); });
+  }
+
+  // One node block: its header, the node tags, then one coordinate line per node.
+  long long read_node_block_v4() {
+    const auto bh = ints("$Nodes", 4, "'entityDim entityTag parametric numNodesInBlock'");
+    const long long dim = bh[0], parametric = bh[2], count = bh[3];
+    if (dim < 0 || dim > 3 || count < 0 || (parametric != 0 && parametric != 1))
+      fail("invalid node block header");
+    std::vector<long long> tags;
+    tags.reserve(static_cast<size_t>(count));
+    for (long long k = 0; k < count; ++k) tags.push_back(ints("$Nodes", 1, "a node tag")[0]);
+    const size_t ncoord = 3 + (parametric ? static_cast<size_t>(dim) : 0);
+    for (long long k = 0; k < count; ++k) {
+      const auto t = split(need("$Nodes"));
+      if (t.size() != ncoord)
+        fail("expected " + std::to_string(ncoord) + " coordinates, got " + std::to_string(t.size()));
+      const Vec2 x(to_double(t[0], "x"), to_double(t[1], "y"));
+      for (size_t c = 2; c < t.size(); ++c) to_double(t[c], "a coordinate");
+      add_node(tags[static_cast<size_t>(k)], x);
+    }
+    return count;
   }
 
   void read_elements_v2() {
@@ -380,34 +394,31 @@ class MshReader {
   }
 
   void read_elements_v4() {
-    const auto h = ints("$Elements", 4, "'numEntityBlocks numElements minElementTag maxElementTag'");
-    if (h[0] < 0 || h[1] < 0) fail("negative count in $Elements header");
-    long long total = 0;
-    for (long long b = 0; b < h[0]; ++b) {
-      const auto bh = ints("$Elements", 4, "'entityDim entityTag elementType numElementsInBlock'");
-      const int type = static_cast<int>(bh[2]);
-      const long long count = bh[3];
-      if (count < 0) fail("negative element count in block");
-      const int expected = gmsh_nodes_per_element(type);
-      for (long long k = 0; k < count; ++k) {
-        const auto t = split(need("$Elements"));
-        if (t.size() < 2) fail("expected 'elementTag nodeTag...'");
-        if (expected > 0 && t.size() - 1 != static_cast<size_t>(expected))
-          fail("element type " + std::to_string(type) + " needs " + std::to_string(expected) +
-               " nodes, got " + std::to_string(t.size() - 1));
-        to_int(t[0], "the element tag");
-        for (size_t c = 1; c < t.size(); ++c) {
-          const long long n = to_int(t[c], "a node tag");
-          if (gmsh_is_2d(type)) use_node(n);
-        }
-        if (gmsh_is_2d(type)) ++n2d_;
+    read_blocks_v4("Elements", "'numEntityBlocks numElements minElementTag maxElementTag'",
+                   "elements", [this] { return read_element_block_v4(); });
+  }
+
+  // One element block: its header, then one 'elementTag nodeTag...' line per element.
+  long long read_element_block_v4() {
+    const auto bh = ints("$Elements", 4, "'entityDim entityTag elementType numElementsInBlock'");
+    const int type = static_cast<int>(bh[2]);
+    const long long count = bh[3];
+    if (count < 0) fail("negative element count in block");
+    const int expected = gmsh_nodes_per_element(type);
+    for (long long k = 0; k < count; ++k) {
+      const auto t = split(need("$Elements"));
+      if (t.size() < 2) fail("expected 'elementTag nodeTag...'");
+      if (expected > 0 && t.size() - 1 != static_cast<size_t>(expected))
+        fail("element type " + std::to_string(type) + " needs " + std::to_string(expected) +
+             " nodes, got " + std::to_string(t.size() - 1));
+      to_int(t[0], "the element tag");
+      for (size_t c = 1; c < t.size(); ++c) {
+        const long long n = to_int(t[c], "a node tag");
+        if (gmsh_is_2d(type)) use_node(n);
       }
-      total += count;
+      if (gmsh_is_2d(type)) ++n2d_;
     }
-    if (total != h[1])
-      fail("$Elements header announces " + std::to_string(h[1]) + " elements, blocks hold " +
-           std::to_string(total));
-    expect_end("Elements");
+    return count;
   }
 
   void skip_section(const std::string& name) {
