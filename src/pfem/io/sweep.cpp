@@ -33,12 +33,12 @@ extern char** environ;
 
 namespace pfem {
 
-namespace fs = std::filesystem;
-using json = nlohmann::json;
 using json_reader::fail;
 using json_reader::got;
 using json_reader::index;
 using json_reader::join;
+using json = nlohmann::json;
+namespace fs = std::filesystem;
 
 // ---------------------------------------------------------------- expressions
 
